@@ -9,7 +9,9 @@
 //! Modules, one concept each:
 //! - [`math`]: the scalar/point/pose vocabulary.
 //! - [`termination`]: deadlines and cancel flags passed into long loops.
+//! - [`robot`]: the DH chain, forward and inverse kinematics.
 #![warn(missing_docs)]
 
 pub mod math;
+pub mod robot;
 pub mod termination;

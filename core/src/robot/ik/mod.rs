@@ -1,0 +1,35 @@
+//! Inverse kinematics: Cartesian end-effector point to joint vectors.
+//!
+//! - [`PiArm`]: the analytic solver of the paper's arm family (a yaw joint, three parallel
+//!   pitch joints, a wrist roll; modified DH). A point has a one-parameter family of
+//!   solutions, parametrised by the approach angle `phi = t2 + t3 + t4` (DH angles), times
+//!   elbow up/down times shoulder front/back ([`Branch`]).
+//! - [`solve_position`]: damped least squares for any chain (position only), seeded.
+
+mod analytic;
+mod numeric;
+
+pub use analytic::{Branch, Elbow, IkSolution, PiArm, Shoulder};
+pub use numeric::{DlsParams, solve_position};
+
+use crate::math::Real;
+
+/// Why no joint vector was found.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum IkError {
+    /// The point lies outside the workspace for the requested approach angle/branch.
+    #[error("the point is out of reach")]
+    Unreachable,
+    /// A solution exists geometrically, but joint `joint` falls outside its limits.
+    #[error("the solution violates the limits of joint {joint}")]
+    OutOfLimits {
+        /// Index of the first joint out of limits.
+        joint: usize,
+    },
+    /// The numerical solver stopped with this residual distance.
+    #[error("the numerical solver did not converge (residual {residual})")]
+    NotConverged {
+        /// Distance from the end effector to the target at the end.
+        residual: Real,
+    },
+}
