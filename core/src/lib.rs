@@ -10,8 +10,12 @@
 //! - [`math`]: the scalar/point/pose vocabulary.
 //! - [`termination`]: deadlines and cancel flags passed into long loops.
 //! - [`robot`]: the DH chain, forward and inverse kinematics.
+//! - [`scene`]: obstacles (plain geometry, validated).
+//! - [`collision`]: state validity, clearance and certified motion checks (parry3d).
 #![warn(missing_docs)]
 
+pub mod collision;
 pub mod math;
 pub mod robot;
+pub mod scene;
 pub mod termination;

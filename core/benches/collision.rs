@@ -1,0 +1,72 @@
+//! `is_valid`, `clearance` and `check_motion` on the paper's scene (seeded inputs).
+
+use armplan_core::collision::CollisionChecker;
+use armplan_core::math::Real;
+use armplan_core::robot::Robot;
+use armplan_core::scene;
+use criterion::{Criterion, criterion_group, criterion_main};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let robot = Robot::pi_5dof();
+    let checker = CollisionChecker::new(robot.clone(), &[scene::paper_box()], 0.0).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut random = || -> Vec<Real> {
+        robot
+            .joints()
+            .iter()
+            .map(|j| rng.random_range(j.min..=j.max))
+            .collect()
+    };
+    let qs: Vec<Vec<Real>> = (0..1024).map(|_| random()).collect();
+    // Typical roadmap edges: valid ends 0.3 rad apart (max joint difference).
+    let mut edges = Vec::new();
+    while edges.len() < 1024 {
+        let a = random();
+        let b: Vec<Real> = a
+            .iter()
+            .zip(robot.joints())
+            .enumerate()
+            .map(|(k, (v, j))| {
+                let d = if k == 0 { 0.3 } else { 0.15 };
+                (v + d).clamp(j.min, j.max)
+            })
+            .collect();
+        if checker.is_valid(&a) && checker.is_valid(&b) {
+            edges.push((a, b));
+        }
+    }
+    let mut i = 0;
+    c.bench_function("collision/paper/is_valid", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            black_box(checker.is_valid(black_box(&qs[i])))
+        })
+    });
+    c.bench_function("collision/paper/clearance", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            black_box(checker.clearance(black_box(&qs[i])))
+        })
+    });
+    c.bench_function("collision/paper/check_motion_0.3rad", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            let (qa, qb) = &edges[i];
+            black_box(checker.check_motion(black_box(qa), black_box(qb)))
+        })
+    });
+    let evals: u32 = edges
+        .iter()
+        .map(|(a, b)| checker.check_motion_with_stats(a, b).1.evaluations)
+        .sum();
+    println!(
+        "check_motion_0.3rad: mean evaluations per motion {:.2}",
+        evals as f64 / edges.len() as f64
+    );
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,3 @@
+//! Integration tests of the planning core, one binary, modules by theme.
+
+mod motion;
