@@ -16,6 +16,15 @@ pub(crate) enum Geometry {
     Ball { center: Point3, radius: Real },
     /// `{p : n . p <= offset}`, `n` unit: analytic.
     HalfSpace { normal: Vector3, offset: Real },
+    /// A box: analytic segment-box distance in the box frame (`inverse` maps world to
+    /// box coordinates).
+    Cuboid {
+        inverse: Isometry3,
+        half: Vector3,
+        pose: Isometry3,
+    },
+    /// A capsule obstacle: analytic segment-segment distance.
+    Capsule { a: Point3, b: Point3, radius: Real },
     /// Any other shape, through parry3d's query dispatcher.
     Shape { pose: Isometry3, shape: SharedShape },
 }
@@ -43,10 +52,14 @@ impl Body {
             Geometry::Shape { pose, shape }
         };
         let geometry = match o {
-            Obstacle::Box { center, size, .. } => shaped(
-                center,
-                SharedShape::new(Cuboid::new(Vector3::from(*size) * 0.5)),
-            ),
+            Obstacle::Box { center, size, .. } => {
+                let pose = Isometry3::from_parts(Vector3::from(*center).into(), rot);
+                Geometry::Cuboid {
+                    inverse: pose.inverse(),
+                    half: Vector3::from(*size) * 0.5,
+                    pose,
+                }
+            }
             Obstacle::Sphere { center, radius } => Geometry::Ball {
                 center: Point3::from(*center),
                 radius: *radius,
@@ -103,6 +116,8 @@ impl Body {
                 center + Vector3::repeat(*radius),
             )),
             Geometry::HalfSpace { .. } => None,
+            Geometry::Cuboid { half, pose, .. } => Some(Cuboid::new(*half).compute_aabb(pose)),
+            Geometry::Capsule { a, b, radius } => Some(segment_aabb(a, b, *radius)),
             Geometry::Shape { pose, shape } => Some(shape.compute_aabb(pose)),
         };
         Ok(Body { geometry, aabb })
@@ -138,6 +153,12 @@ impl Body {
                 let da = normal.dot(&a.coords) - offset;
                 let db = normal.dot(&b.coords) - offset;
                 da.min(db).max(0.0)
+            }
+            Geometry::Cuboid { inverse, half, .. } => {
+                segment_box_distance(&(inverse * a), &(inverse * b), half)
+            }
+            Geometry::Capsule { a: c, b: d, radius } => {
+                (segment_segment_distance(a, b, c, d) - radius).max(0.0)
             }
             Geometry::Shape { pose, shape } => {
                 let seg = Segment::new(*a, *b);
@@ -177,10 +198,154 @@ pub(crate) fn point_segment_distance(p: &Point3, a: &Point3, b: &Point3) -> Real
     (p - (a + ab * t)).norm()
 }
 
+/// Distance from segment `a`-`b` (box coordinates) to the axis-aligned box `[-half,
+/// half]`: exact minimisation of the convex piecewise-quadratic squared distance
+/// `f(t) = sum_k max(0, |p_k(t)| - half_k)^2` over its at most seven pieces.
+pub(crate) fn segment_box_distance(a: &Point3, b: &Point3, half: &Vector3) -> Real {
+    let d = b - a;
+    // Breakpoints where a coordinate crosses a face plane.
+    let mut ts = [0.0; 8];
+    let mut n = 1;
+    for k in 0..3 {
+        if d[k] != 0.0 {
+            for face in [-half[k], half[k]] {
+                let t = (face - a[k]) / d[k];
+                if t > 0.0 && t < 1.0 {
+                    ts[n] = t;
+                    n += 1;
+                }
+            }
+        }
+    }
+    ts[n] = 1.0;
+    n += 1;
+    ts[..n].sort_unstable_by(Real::total_cmp);
+    let mut best = Real::INFINITY;
+    for w in ts[..n].windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        let tm = 0.5 * (t0 + t1);
+        // Quadratic coefficients of f on this piece: sum over active coordinates of
+        // (a_k - face_k + t d_k)^2.
+        let (mut qa, mut qb, mut qc) = (0.0, 0.0, 0.0);
+        for k in 0..3 {
+            let pm = a[k] + tm * d[k];
+            let face = if pm > half[k] {
+                half[k]
+            } else if pm < -half[k] {
+                -half[k]
+            } else {
+                continue;
+            };
+            let e = a[k] - face;
+            qa += d[k] * d[k];
+            qb += 2.0 * e * d[k];
+            qc += e * e;
+        }
+        let f = |t: Real| (qa * t + qb) * t + qc;
+        let t = if qa > 0.0 {
+            (-qb / (2.0 * qa)).clamp(t0, t1)
+        } else if f(t0) <= f(t1) {
+            t0
+        } else {
+            t1
+        };
+        best = best.min(f(t));
+        if best <= 0.0 {
+            return 0.0;
+        }
+    }
+    best.max(0.0).sqrt()
+}
+
+/// Distance between segments `p1`-`q1` and `p2`-`q2` (closest points after Ericson,
+/// Real-Time Collision Detection 5.1.9).
+pub(crate) fn segment_segment_distance(p1: &Point3, q1: &Point3, p2: &Point3, q2: &Point3) -> Real {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let a = d1.norm_squared();
+    let e = d2.norm_squared();
+    let f = d2.dot(&r);
+    let eps = 1e-300;
+    let (s, t) = if a <= eps && e <= eps {
+        (0.0, 0.0)
+    } else if a <= eps {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(&r);
+        if e <= eps {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let mut s = if denom > 0.0 {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    ((p1 + d1 * s) - (p2 + d2 * t)).norm()
+}
+
 /// The AABB of segment `a`-`b` grown by `r`.
 #[inline]
 pub(crate) fn segment_aabb(a: &Point3, b: &Point3, r: Real) -> Aabb {
     let mins = a.inf(b) - Vector3::repeat(r);
     let maxs = a.sup(b) + Vector3::repeat(r);
     Aabb::new(mins, maxs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn pt() -> impl Strategy<Value = Point3> {
+        (-5.0..5.0f64, -5.0..5.0f64, -5.0..5.0f64).prop_map(|(x, y, z)| Point3::new(x, y, z))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+        /// The analytic segment-box distance agrees with parry3d's GJK.
+        #[test]
+        fn segment_box_matches_parry(a in pt(), b in pt(), hx in 0.1..3.0f64, hy in 0.1..3.0f64, hz in 0.1..3.0f64) {
+            let half = Vector3::new(hx, hy, hz);
+            let ours = segment_box_distance(&a, &b, &half);
+            let theirs = parry3d::query::distance(
+                &Isometry3::identity(), &Segment::new(a, b),
+                &Isometry3::identity(), &Cuboid::new(half),
+            ).unwrap();
+            prop_assert!((ours - theirs).abs() < 1e-7, "{} vs {}", ours, theirs);
+        }
+
+        /// The analytic segment-segment distance agrees with parry3d's.
+        #[test]
+        fn segment_segment_matches_parry(a in pt(), b in pt(), c in pt(), d in pt()) {
+            let ours = segment_segment_distance(&a, &b, &c, &d);
+            let theirs = parry3d::query::distance(
+                &Isometry3::identity(), &Segment::new(a, b),
+                &Isometry3::identity(), &Segment::new(c, d),
+            ).unwrap();
+            prop_assert!((ours - theirs).abs() < 1e-7, "{} vs {}", ours, theirs);
+        }
+    }
+
+    #[test]
+    fn degenerate_segments() {
+        let p = Point3::new(3.0, 0.0, 0.0);
+        let half = Vector3::new(1.0, 1.0, 1.0);
+        assert!((segment_box_distance(&p, &p, &half) - 2.0).abs() < 1e-12);
+        let o = Point3::origin();
+        assert!((segment_segment_distance(&p, &p, &o, &o) - 3.0).abs() < 1e-12);
+    }
 }
