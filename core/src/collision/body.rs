@@ -47,10 +47,6 @@ impl Body {
     /// Converts a validated obstacle.
     pub fn from_obstacle(o: &Obstacle) -> Result<Body, BodyError> {
         let rot = o.rotation();
-        let shaped = |center: &[Real; 3], shape: SharedShape| {
-            let pose = Isometry3::from_parts(Vector3::from(*center).into(), rot);
-            Geometry::Shape { pose, shape }
-        };
         let geometry = match o {
             Obstacle::Box { center, size, .. } => {
                 let pose = Isometry3::from_parts(Vector3::from(*center).into(), rot);
@@ -81,9 +77,10 @@ impl Body {
                     shape: SharedShape::new(Cylinder::new(0.5 * height, *radius)),
                 }
             }
-            Obstacle::Capsule { a, b, radius } => Geometry::Shape {
-                pose: Isometry3::identity(),
-                shape: SharedShape::new(Capsule::new(Point3::from(*a), Point3::from(*b), *radius)),
+            Obstacle::Capsule { a, b, radius } => Geometry::Capsule {
+                a: Point3::from(*a),
+                b: Point3::from(*b),
+                radius: *radius,
             },
             Obstacle::Convex { points } => {
                 let pts: Vec<Point3> = points.iter().map(|&p| Point3::from(p)).collect();
