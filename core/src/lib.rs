@@ -12,10 +12,14 @@
 //! - [`robot`]: the DH chain, forward and inverse kinematics.
 //! - [`scene`]: obstacles (plain geometry, validated).
 //! - [`collision`]: state validity, clearance and certified motion checks (parry3d).
+//! - [`sampling`]: seeded Monte-Carlo collision-free samples.
+//! - [`defaults`]: tuned defaults in one place.
 #![warn(missing_docs)]
 
 pub mod collision;
+pub mod defaults;
 pub mod math;
 pub mod robot;
+pub mod sampling;
 pub mod scene;
 pub mod termination;
