@@ -8,8 +8,10 @@
 //!
 //! Modules, one concept each:
 //! - [`math`]: the scalar/point/pose vocabulary.
+//! - [`delaunay`]: exact, degeneracy-proof 3-D Delaunay tetrahedralisation of point clouds.
 //! - [`termination`]: deadlines and cancel flags passed into long loops.
 #![warn(missing_docs)]
 
+pub mod delaunay;
 pub mod math;
 pub mod termination;
