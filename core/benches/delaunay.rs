@@ -11,7 +11,13 @@ use std::hint::black_box;
 fn uniform(n: usize, seed: u64) -> Vec<[f64; 3]> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     (0..n)
-        .map(|_| [rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()])
+        .map(|_| {
+            [
+                rng.random::<f64>(),
+                rng.random::<f64>(),
+                rng.random::<f64>(),
+            ]
+        })
         .collect()
 }
 

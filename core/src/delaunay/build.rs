@@ -7,9 +7,13 @@
 //! tetrahedron is positively oriented, and every ghost tetrahedron becomes positively
 //! oriented when [`INF`] is replaced by any point strictly outside its hull face.
 //!
-//! Storage is flat: `verts[t]` and `nbrs[t]` (`nbrs[t][i]` is the tetrahedron across the face
-//! opposite slot `i`). Freed slots are recycled; scratch buffers live in the builder and are
-//! reused by every insertion, so the steady state allocates nothing.
+//! Storage is flat: `tets[t].v` holds the vertices and `tets[t].n[i]` the tetrahedron across
+//! the face opposite slot `i`, together in one 32-byte record (one cache line). Vertices are
+//! numbered by insertion position and their coordinates copied in that order, so spatially
+//! close vertices (consecutive along the Hilbert curve) are close in memory too; the
+//! insertion position is also the vertex's symbolic-perturbation rank. Freed slots are
+//! recycled; scratch buffers live in the builder and are reused by every insertion, so the
+//! steady state allocates nothing.
 
 use super::DelaunayError;
 use super::predicates::{collinear, in_sphere_sos, orient, orient4};
@@ -33,7 +37,7 @@ pub(crate) struct Built {
     pub tets: Vec<[u32; 4]>,
     /// Finite neighbours, [`NONE`] across hull faces.
     pub nbrs: Vec<[u32; 4]>,
-    /// Per input index, the vertex that represents it (the smallest index among equal points).
+    /// Per input index, the input index that represents it (the smallest among equal points).
     pub rep: Vec<u32>,
     /// Number of input points that are exact duplicates of an earlier one.
     pub duplicates: usize,
@@ -129,12 +133,20 @@ enum Located {
     Duplicate(u32),
 }
 
-pub(crate) struct Builder<'a> {
-    pts: &'a [[f64; 3]],
-    /// Symbolic rank per input index (its insertion position).
+/// One tetrahedron: vertices and the neighbour across the face opposite each slot.
+#[derive(Clone, Copy)]
+#[repr(align(32))]
+struct Tet {
+    v: [u32; 4],
+    n: [u32; 4],
+}
+
+pub(crate) struct Builder {
+    /// Coordinates in insertion order: vertex `k` is input point `order[k]`.
+    pts: Vec<[f64; 3]>,
+    /// Identity ranks for [`in_sphere_sos`] (vertex ids are insertion positions).
     rank: Vec<u32>,
-    verts: Vec<[u32; 4]>,
-    nbrs: Vec<[u32; 4]>,
+    tets: Vec<Tet>,
     /// Per-tetrahedron visit stamp for the cavity search.
     mark: Vec<u32>,
     stamp: u32,
@@ -148,21 +160,18 @@ pub(crate) struct Builder<'a> {
     rng: u32,
 }
 
-impl<'a> Builder<'a> {
-    /// Builds the triangulation of `pts`, inserting in `order` (a permutation of the indices).
-    pub(crate) fn run(pts: &'a [[f64; 3]], order: &[u32]) -> Result<Built, DelaunayError> {
-        let n = pts.len();
-        let mut rank = vec![0u32; n];
-        for (pos, &i) in order.iter().enumerate() {
-            rank[i as usize] = pos as u32;
-        }
-        let first = initial_simplex(pts, order).ok_or(DelaunayError::Flat)?;
+impl Builder {
+    /// Builds the triangulation of `input`, inserting in `order` (a permutation of its
+    /// indices).
+    pub(crate) fn run(input: &[[f64; 3]], order: &[u32]) -> Result<Built, DelaunayError> {
+        let n = input.len();
+        let pts: Vec<[f64; 3]> = order.iter().map(|&i| input[i as usize]).collect();
+        let first = initial_simplex(&pts).ok_or(DelaunayError::Flat)?;
         let cap = 7 * n + 64;
         let mut b = Builder {
             pts,
-            rank,
-            verts: Vec::with_capacity(cap),
-            nbrs: Vec::with_capacity(cap),
+            rank: (0..n as u32).collect(),
+            tets: Vec::with_capacity(cap),
             mark: Vec::with_capacity(cap),
             stamp: 0,
             free: Vec::new(),
@@ -174,9 +183,10 @@ impl<'a> Builder<'a> {
             rng: 0x2545_F491,
         };
         b.start(first);
+        // Per vertex id: the vertex id it duplicates (itself if distinct).
         let mut rep: Vec<u32> = (0..n as u32).collect();
         let mut duplicates = 0;
-        for &i in order {
+        for i in 0..n as u32 {
             if first.contains(&i) {
                 continue;
             }
@@ -188,7 +198,7 @@ impl<'a> Builder<'a> {
                 Located::Conflict(t) => b.insert(i, t)?,
             }
         }
-        Ok(b.finish(rep, duplicates))
+        Ok(b.finish(order, &rep, duplicates))
     }
 
     /// The first tetrahedron (made positive) and its four ghosts.
@@ -200,26 +210,30 @@ impl<'a> Builder<'a> {
         } else {
             [b, a, c, d]
         };
-        self.verts.push(tet);
+        self.tets.push(Tet {
+            v: tet,
+            n: [1, 2, 3, 4],
+        });
         for face in FACE {
             let [x, y, z] = face.map(|k| tet[k]);
             // [v_f, x, y, z] is positive, so with v_f replaced by a point beyond the face
             // [q, x, y, z] is negative and [q, x, z, y] positive.
-            self.verts.push([INF, x, z, y]);
+            self.tets.push(Tet {
+                v: [INF, x, z, y],
+                n: [0, NONE, NONE, NONE],
+            });
         }
-        self.nbrs = vec![[NONE; 4]; 5];
-        self.nbrs[0] = [1, 2, 3, 4];
-        // Link every pair of the five tetrahedra across the face they share.
+        // Link every pair of ghosts across the face they share: the ghost missing vertex w
+        // is across the face opposite w.
         for t in 1..5 {
-            self.nbrs[t][0] = 0;
             for u in 1..5 {
                 if u == t {
                     continue;
                 }
                 for k in 1..4 {
-                    let missing = self.verts[t][k];
-                    if !self.verts[u].contains(&missing) {
-                        self.nbrs[t][k] = u as u32;
+                    let missing = self.tets[t].v[k];
+                    if !self.tets[u].v.contains(&missing) {
+                        self.tets[t].n[k] = u as u32;
                     }
                 }
             }
@@ -239,7 +253,7 @@ impl<'a> Builder<'a> {
     }
 
     #[inline]
-    fn pt(&self, v: u32) -> &'a [f64; 3] {
+    fn pt(&self, v: u32) -> &[f64; 3] {
         &self.pts[v as usize]
     }
 
@@ -247,21 +261,22 @@ impl<'a> Builder<'a> {
     /// side (starting from a random face, never straight back), until the point lies in the
     /// closed current tetrahedron or the walk leaves the hull into a ghost tetrahedron.
     fn locate(&mut self, q: u32) -> Located {
-        let p = self.pt(q);
+        let p = *self.pt(q);
+        let p = &p;
         let mut t = self.hint;
         let mut prev = NONE;
         let mut steps = 0usize;
         'walk: loop {
-            let v = self.verts[t as usize];
+            let v = self.tets[t as usize].v;
             if v.contains(&INF) {
                 // Entered through a hull face that has the point strictly outside: in conflict.
                 return Located::Conflict(t);
             }
-            let c = v.map(|i| self.pt(i));
             let r = self.next_random() as usize;
+            let c = v.map(|i| self.pt(i));
             for j in 0..4 {
                 let f = (r + j) & 3;
-                let n = self.nbrs[t as usize][f];
+                let n = self.tets[t as usize].n[f];
                 if n == prev {
                     continue;
                 }
@@ -271,7 +286,7 @@ impl<'a> Builder<'a> {
                     prev = t;
                     t = n;
                     steps += 1;
-                    if steps > 64 + self.verts.len() {
+                    if steps > 64 + self.tets.len() {
                         return self.locate_brute(q);
                     }
                     continue 'walk;
@@ -285,7 +300,7 @@ impl<'a> Builder<'a> {
     /// vertices, or strictly inside its circumsphere.
     fn in_closed_tet(&self, t: u32, q: u32) -> Located {
         let p = self.pt(q);
-        for &v in &self.verts[t as usize] {
+        for &v in &self.tets[t as usize].v {
             if self.pt(v) == p {
                 return Located::Duplicate(v);
             }
@@ -298,7 +313,8 @@ impl<'a> Builder<'a> {
     #[cold]
     fn locate_brute(&self, q: u32) -> Located {
         let p = self.pt(q);
-        for (t, v) in self.verts.iter().enumerate() {
+        for (t, tet) in self.tets.iter().enumerate() {
+            let v = &tet.v;
             if self.is_dead(t) {
                 continue;
             }
@@ -324,7 +340,7 @@ impl<'a> Builder<'a> {
     #[inline]
     fn is_dead(&self, t: usize) -> bool {
         // Slot 0 of a live tetrahedron never holds DEAD: it is a vertex index (< DEAD) or INF.
-        self.verts[t][0] == DEAD
+        self.tets[t].v[0] == DEAD
     }
 
     /// Whether tetrahedron `t` is in conflict with point `q`: `q` inside the (perturbed)
@@ -333,9 +349,9 @@ impl<'a> Builder<'a> {
     /// limit of the circumsphere as the fourth vertex goes to infinity).
     #[inline]
     fn conflict(&self, t: u32, q: u32) -> bool {
-        let v = self.verts[t as usize];
+        let v = self.tets[t as usize].v;
         match v.iter().position(|&i| i == INF) {
-            None => in_sphere_sos(self.pts, &self.rank, v, q),
+            None => in_sphere_sos(&self.pts, &self.rank, v, q),
             Some(k) => {
                 let p = self.pt(q);
                 let cc = v.map(|i| if i == INF { p } else { self.pt(i) });
@@ -343,8 +359,8 @@ impl<'a> Builder<'a> {
                 if o != 0.0 {
                     return o > 0.0;
                 }
-                let behind = self.nbrs[t as usize][k];
-                in_sphere_sos(self.pts, &self.rank, self.verts[behind as usize], q)
+                let behind = self.tets[t as usize].n[k];
+                in_sphere_sos(&self.pts, &self.rank, self.tets[behind as usize].v, q)
             }
         }
     }
@@ -375,7 +391,7 @@ impl<'a> Builder<'a> {
         cavity.push(seed);
         while let Some(t) = stack.pop() {
             for (f, face) in FACE.iter().enumerate() {
-                let n = self.nbrs[t as usize][f];
+                let n = self.tets[t as usize].n[f];
                 let m = self.mark[n as usize];
                 if m == inside {
                     continue;
@@ -389,8 +405,9 @@ impl<'a> Builder<'a> {
                     }
                     self.mark[n as usize] = outside;
                 }
-                let v = self.verts[t as usize];
-                let outer_slot = self.nbrs[n as usize]
+                let v = self.tets[t as usize].v;
+                let outer_slot = self.tets[n as usize]
+                    .n
                     .iter()
                     .position(|&x| x == t)
                     .expect("adjacency is symmetric") as u8;
@@ -411,22 +428,24 @@ impl<'a> Builder<'a> {
             } else if let Some(t) = self.free.pop() {
                 t
             } else {
-                let t = u32::try_from(self.verts.len())
+                let t = u32::try_from(self.tets.len())
                     .ok()
                     .filter(|&t| t < DEAD)
                     .ok_or(DelaunayError::TooManyPoints {
                         len: self.pts.len(),
                         max: super::MAX_POINTS,
                     })?;
-                self.verts.push([0; 4]);
-                self.nbrs.push([NONE; 4]);
+                self.tets.push(Tet {
+                    v: [0; 4],
+                    n: [NONE; 4],
+                });
                 self.mark.push(0);
                 t
             };
             let [a, b, c] = bf.face;
-            self.verts[t as usize] = [q, a, b, c];
-            self.nbrs[t as usize][0] = bf.outer;
-            self.nbrs[bf.outer as usize][bf.outer_slot as usize] = t;
+            self.tets[t as usize].v = [q, a, b, c];
+            self.tets[t as usize].n[0] = bf.outer;
+            self.tets[bf.outer as usize].n[bf.outer_slot as usize] = t;
             if hint == NONE && a != INF && b != INF && c != INF {
                 hint = t;
             }
@@ -437,13 +456,13 @@ impl<'a> Builder<'a> {
                     self.edges
                         .find_or_insert(edge_key(y, x), edge_key(x, y), t, slot)
                 {
-                    self.nbrs[t as usize][slot as usize] = u;
-                    self.nbrs[u as usize][us as usize] = t;
+                    self.tets[t as usize].n[slot as usize] = u;
+                    self.tets[u as usize].n[us as usize] = t;
                 }
             }
         }
         for &t in cavity.iter().skip(boundary.len()) {
-            self.verts[t as usize] = [DEAD; 4];
+            self.tets[t as usize].v = [DEAD; 4];
             self.free.push(t);
         }
         self.hint = hint;
@@ -455,64 +474,61 @@ impl<'a> Builder<'a> {
         Ok(())
     }
 
-    /// Compacts the finite tetrahedra and relabels duplicate classes to their smallest index.
-    fn finish(self, mut rep: Vec<u32>, duplicates: usize) -> Built {
-        let mut new_id = vec![NONE; self.verts.len()];
+    /// Compacts the finite tetrahedra, translates vertex ids back to input indices and
+    /// labels each class of equal points by its smallest input index.
+    fn finish(self, order: &[u32], rep: &[u32], duplicates: usize) -> Built {
+        let n = order.len();
+        // Input index -> vertex id of its class, and each class's smallest input index.
+        let mut label: Vec<u32> = order.to_vec();
+        let mut input_rep = vec![0u32; n];
+        for (k, &r) in rep.iter().enumerate() {
+            let l = &mut label[r as usize];
+            *l = (*l).min(order[k]);
+        }
+        for (k, &r) in rep.iter().enumerate() {
+            input_rep[order[k] as usize] = label[r as usize];
+        }
+        // Symbolic rank per input index: the insertion position of the vertex it labels.
+        let mut rank = vec![0u32; n];
+        for (k, &l) in label.iter().enumerate() {
+            if rep[k] as usize == k {
+                rank[l as usize] = k as u32;
+            }
+        }
+        let mut new_id = vec![NONE; self.tets.len()];
         let mut count = 0u32;
-        for (t, v) in self.verts.iter().enumerate() {
-            if v[0] != DEAD && !v.contains(&INF) {
+        for (t, tet) in self.tets.iter().enumerate() {
+            if tet.v[0] != DEAD && !tet.v.contains(&INF) {
                 new_id[t] = count;
                 count += 1;
             }
         }
         let mut tets = Vec::with_capacity(count as usize);
         let mut nbrs = Vec::with_capacity(count as usize);
-        for (t, v) in self.verts.iter().enumerate() {
+        for (t, tet) in self.tets.iter().enumerate() {
             if new_id[t] != NONE {
-                tets.push(*v);
-                nbrs.push(self.nbrs[t].map(|n| new_id[n as usize]));
-            }
-        }
-        let mut rank = self.rank;
-        if duplicates > 0 {
-            // The smallest index of each class of equal points becomes its label.
-            let mut label: Vec<u32> = (0..rep.len() as u32).collect();
-            for (i, &r) in rep.iter().enumerate() {
-                let l = &mut label[r as usize];
-                *l = (*l).min(i as u32);
-            }
-            for r in rep.iter_mut() {
-                *r = label[*r as usize];
-            }
-            for t in tets.iter_mut() {
-                *t = t.map(|v| label[v as usize]);
-            }
-            // Rank of a label = rank of the vertex it renames.
-            for (v, &l) in label.iter().enumerate() {
-                if l as usize != v {
-                    rank[l as usize] = rank[v];
-                }
+                tets.push(tet.v.map(|v| label[v as usize]));
+                nbrs.push(tet.n.map(|u| new_id[u as usize]));
             }
         }
         Built {
             tets,
             nbrs,
-            rep,
+            rep: input_rep,
             duplicates,
             rank,
         }
     }
 }
 
-/// Four affinely independent points, found in insertion order (the first point, the first
-/// different one, the first not collinear with them, the first not coplanar with those).
-fn initial_simplex(pts: &[[f64; 3]], order: &[u32]) -> Option<[u32; 4]> {
+/// Four affinely independent points, the earliest in insertion order: the first point, the
+/// first different one, the first not collinear with them, the first not coplanar with those.
+fn initial_simplex(pts: &[[f64; 3]]) -> Option<[u32; 4]> {
     let p = |i: u32| &pts[i as usize];
-    let &a = order.first()?;
-    let &b = order.iter().find(|&&i| p(i) != p(a))?;
-    let &c = order.iter().find(|&&i| !collinear(p(a), p(b), p(i)))?;
-    let &d = order
-        .iter()
-        .find(|&&i| orient(p(a), p(b), p(c), p(i)) != 0.0)?;
+    let mut ids = 0..pts.len() as u32;
+    let a = ids.next()?;
+    let b = ids.clone().find(|&i| p(i) != p(a))?;
+    let c = ids.clone().find(|&i| !collinear(p(a), p(b), p(i)))?;
+    let d = ids.find(|&i| orient(p(a), p(b), p(c), p(i)) != 0.0)?;
     Some([a, b, c, d])
 }

@@ -187,21 +187,45 @@ impl Tetrahedralization {
         &self.nbrs
     }
 
-    /// The unique undirected edges `(i, j)`, `i < j`, of the tetrahedra, sorted. O(t log t).
+    /// The unique undirected edges `(i, j)`, `i < j`, of the tetrahedra, sorted.
+    ///
+    /// O(n + t): the six edges of every tetrahedron are bucketed by their smaller endpoint
+    /// (a counting sort), then each small bucket is sorted and deduplicated.
     pub fn edges(&self) -> Vec<(u32, u32)> {
-        use rayon::slice::ParallelSliceMut;
-        let mut e: Vec<u64> = Vec::with_capacity(self.tets.len() * 6);
+        const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+        let n = self.points.len();
+        let mut start = vec![0u32; n + 1];
         for t in &self.tets {
-            for (i, j) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
-                let (a, b) = (t[i].min(t[j]), t[i].max(t[j]));
-                e.push((u64::from(a) << 32) | u64::from(b));
+            for (i, j) in PAIRS {
+                start[t[i].min(t[j]) as usize + 1] += 1;
             }
         }
-        e.par_sort_unstable();
-        e.dedup();
-        e.into_iter()
-            .map(|k| ((k >> 32) as u32, k as u32))
-            .collect()
+        for k in 0..n {
+            start[k + 1] += start[k];
+        }
+        let mut fill = start.clone();
+        let mut other = vec![0u32; start[n] as usize];
+        for t in &self.tets {
+            for (i, j) in PAIRS {
+                let (a, b) = (t[i].min(t[j]) as usize, t[i].max(t[j]));
+                other[fill[a] as usize] = b;
+                fill[a] += 1;
+            }
+        }
+        // Each edge is seen once per incident tetrahedron (about 5 times).
+        let mut out = Vec::with_capacity(other.len() / 4);
+        for a in 0..n {
+            let bucket = &mut other[start[a] as usize..start[a + 1] as usize];
+            bucket.sort_unstable();
+            let mut last = u32::MAX;
+            for &b in bucket.iter() {
+                if b != last {
+                    out.push((a as u32, b));
+                    last = b;
+                }
+            }
+        }
+        out
     }
 
     /// The faces on the convex hull, each `[a, b, c]` counterclockwise seen from outside:
