@@ -10,8 +10,8 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
-/// Bits per axis of the Hilbert grid (3 * 21 = 63 bits of key).
-const BITS: u32 = 21;
+/// Most bits per axis of the Hilbert grid (3 * 21 = 63 bits of key).
+const MAX_BITS: u32 = 21;
 /// Rounds smaller than this are not split further.
 const MIN_ROUND: usize = 64;
 
@@ -78,7 +78,10 @@ pub(crate) fn brio_order(points: &[[f64; 3]], seed: u64) -> Vec<u32> {
         }
     }
     let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max);
-    let cells = f64::from((1u32 << BITS) - 1);
+    // About 16 n^(1/3) cells per axis: fine enough that only close points share a cell
+    // even in clusters, coarse enough to keep the key computation cheap.
+    let bits = ((usize::BITS - n.leading_zeros()).div_ceil(3) + 4).min(MAX_BITS);
+    let cells = f64::from((1u32 << bits) - 1);
     let scale = if extent > 0.0 { cells / extent } else { 0.0 };
     let cell = |v: f64, k: usize| -> u32 { ((v - lo[k]) * scale).clamp(0.0, cells) as u32 };
 
@@ -86,7 +89,7 @@ pub(crate) fn brio_order(points: &[[f64; 3]], seed: u64) -> Vec<u32> {
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let key = hilbert_key([cell(p[0], 0), cell(p[1], 1), cell(p[2], 2)], BITS);
+            let key = hilbert_key([cell(p[0], 0), cell(p[1], 1), cell(p[2], 2)], bits);
             (key, i as u32)
         })
         .collect();
