@@ -9,15 +9,21 @@
 //! Modules, one concept each:
 //! - [`math`]: the scalar/point/pose vocabulary.
 //! - [`termination`]: deadlines and cancel flags passed into long loops.
+//! - [`defaults`]: tuned defaults in one place.
 //! - [`robot`]: the DH chain, forward and inverse kinematics.
-//! - [`scene`]: obstacles (plain geometry, validated).
+//! - [`scene`]: robot + obstacles + roadmap parameters, validated, and the canonical hash.
 //! - [`collision`]: state validity, clearance and certified motion checks (parry3d).
 //! - [`sampling`]: seeded Monte-Carlo collision-free samples.
-//! - [`defaults`]: tuned defaults in one place.
+//! - [`delaunay`]: exact, degeneracy-proof 3-D Delaunay tetrahedralisation of point clouds.
+//! - [`all_pairs`]: all-pairs shortest-path tables (Floyd-Warshall, Dijkstra) and path read-out.
+//! - [`roadmap`]: the roadmap build (IK continuation on sheets, certified edges) and its
+//!   storage format.
+//! - [`planner`]: queries: connection, table path, optimisation, refining, local planner.
 #![warn(missing_docs)]
 
 pub mod collision;
 pub mod defaults;
+pub mod delaunay;
 pub mod math;
 pub mod robot;
 pub mod sampling;
