@@ -9,7 +9,10 @@
 //! Modules, one concept each:
 //! - [`math`]: the scalar/point/pose vocabulary.
 //! - [`termination`]: deadlines and cancel flags passed into long loops.
+//! - [`all_pairs`]: all-pairs shortest-path tables (Floyd-Warshall or Dijkstra) with
+//!   next-hop path read-out.
 #![warn(missing_docs)]
 
+pub mod all_pairs;
 pub mod math;
 pub mod termination;
