@@ -113,6 +113,29 @@ fn grid_spanning_several_tiles() {
 }
 
 #[test]
+fn engines_agree_on_a_larger_graph_with_components() {
+    // Many Floyd-Warshall k-blocks and several dissection levels; two components.
+    let a = random_graph(500, 1800, 5);
+    let b = random_graph(300, 900, 6);
+    let mut edges = Vec::new();
+    for (g, offset) in [(&a, 0), (&b, 500)] {
+        for u in 0..g.n() as u32 {
+            edges.extend(g.neighbors(u).map(|(v, w)| (u + offset, v + offset, w)));
+        }
+    }
+    let g = Graph::from_edges(800, &edges).unwrap();
+    let fw = table(&g, Engine::FloydWarshall);
+    let dj = table(&g, Engine::Dijkstra);
+    for (x, y) in fw.dist_slice().iter().zip(dj.dist_slice()) {
+        assert_eq!(x.is_finite(), y.is_finite());
+        assert!(!x.is_finite() || close(*x, *y), "{x} {y}");
+    }
+    assert_eq!(fw.distance(3, 600), None);
+    check_paths(&g, &fw);
+    check_paths(&g, &dj);
+}
+
+#[test]
 fn u32_hops_match_u16_hops() {
     let g = random_graph(150, 400, 7);
     for e in ENGINES {
