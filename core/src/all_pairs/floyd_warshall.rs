@@ -479,3 +479,63 @@ fn product_tile<T: Hop>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::all_pairs::dijkstra;
+
+    /// The `u32` tile hops used above 65,535 nodes, forced on a small graph.
+    #[test]
+    fn wide_tile_hops_give_the_same_table() {
+        let edges: Vec<_> = (0..300u32)
+            .flat_map(|i| {
+                [
+                    (i, (i * 7 + 1) % 300, 1.0 + (i % 5) as f32),
+                    (i, (i + 1) % 300, 2.5),
+                ]
+            })
+            .filter(|&(u, v, _)| u != v)
+            .collect();
+        let g = Graph::from_edges(300, &edges).unwrap();
+        let never = Termination::never();
+        let narrow = run_with::<u32, u16>(&g, &never).unwrap();
+        let wide = run_with::<u32, u32>(&g, &never).unwrap();
+        assert_eq!(narrow, wide);
+        let mut dist = vec![0.0; 300 * 300];
+        let mut next = vec![0u32; 300 * 300];
+        dijkstra::fill(&g, &never, &mut dist, &mut next).unwrap();
+        for (a, b) in dist.iter().zip(&wide.0) {
+            assert!((a - b).abs() <= 1e-5 * a.max(*b));
+        }
+    }
+
+    #[test]
+    fn dissection_order_is_a_permutation() {
+        for (n, edges) in [
+            (0usize, vec![]),
+            (5, vec![]),
+            (
+                200,
+                (0..199u32).map(|i| (i, i + 1, 1.0)).collect::<Vec<_>>(),
+            ),
+            (
+                300,
+                (0..150u32)
+                    .flat_map(|i| {
+                        [
+                            (i, (i * 13 + 5) % 150, 1.0),
+                            (150 + i, 150 + (i * 7 + 3) % 150, 1.0),
+                        ]
+                    })
+                    .filter(|&(u, v, _)| u != v)
+                    .collect(),
+            ),
+        ] {
+            let g = Graph::from_edges(n, &edges).unwrap();
+            let mut order = dissection_order(&g);
+            order.sort_unstable();
+            assert_eq!(order, (0..n as u32).collect::<Vec<_>>());
+        }
+    }
+}

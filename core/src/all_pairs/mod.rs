@@ -8,7 +8,9 @@
 //! Two engines build the same table (same reachability exactly, distances to float
 //! rounding, which may also pick a different one of several equally short paths):
 //! - [`Engine::FloydWarshall`]: blocked Floyd-Warshall (the paper's algorithm), `O(n^3)`,
-//!   tiles of [`FW_TILE`] nodes, vectorised inner loop, rayon over tiles.
+//!   tiles of [`FW_TILE`] nodes, vectorised inner loop, rayon over tiles; nodes are
+//!   renumbered internally in a nested-dissection order so that the kernel can skip the
+//!   relaxations through still-infinite entries (most of them on sparse graphs).
 //! - [`Engine::Dijkstra`]: Dijkstra from every source over the CSR graph with a binary heap,
 //!   `O(n (n + m) log n)`, rayon over sources.
 //!
@@ -33,18 +35,21 @@ use crate::termination::Termination;
 use table::Hop;
 use thiserror::Error;
 
-/// Tile edge (nodes) of the blocked Floyd-Warshall engine; a tile is `FW_TILE^2` distances
-/// plus as many `u32` hops (32 KiB at 64), sized so one phase-3 update's working set stays
-/// in L1/L2. Measured in `benches/all_pairs.rs` (see `benches/README.md`).
+/// Tile edge (nodes) of the blocked Floyd-Warshall engine; a tile is `FW_TILE^2` `f32`
+/// distances plus as many `u16` hops (24 KiB at 64), so the tiles of one product update
+/// stay in L1/L2 (32 and 128 measured no better; see `benches/README.md`).
 pub const FW_TILE: usize = floyd_warshall::TILE;
 
 /// [`Engine::Auto`] chooses Dijkstra when `average degree * DENSE_DEGREE_RATIO < n`,
 /// Floyd-Warshall otherwise.
 ///
-/// Dijkstra from every source costs about `n * m * c_d` (`m` directed edges, `c_d` a heap
-/// operation plus a random memory access) and Floyd-Warshall `n^3 * c_f` (`c_f` one lane of
-/// a vectorised min); with `m = n * degree`, Dijkstra wins while `degree < n * c_f / c_d`.
-/// See `benches/README.md` for the measurement behind the value.
+/// Dijkstra from every source costs about `n^2 (degree * c_e + c_v)` (`c_e` an edge
+/// relaxation, `c_v` a heap pop) and Floyd-Warshall at most `n^3 * c_f` (`c_f` one lane of
+/// the vectorised min, less on sparse graphs where it skips infinite work), so Dijkstra
+/// wins while `degree` is below a fixed fraction of `n`. Measured on random geometric
+/// graphs (2 cores): the engines take about the same time at degree ~40 for n = 1,000 and
+/// ~110 for n = 2,000, and Dijkstra is 2x faster at degree 227 for n = 4,000; see
+/// `benches/README.md`.
 pub const DENSE_DEGREE_RATIO: usize = 16;
 
 /// Which algorithm builds the table.
@@ -144,8 +149,8 @@ pub enum AllPairsError {
 ///
 /// # Complexity
 /// Floyd-Warshall `O(n^3)` time; Dijkstra `O(n (n + m) log n)` time; both `O(n^2)` memory
-/// (6 or 8 bytes per pair for the result; Floyd-Warshall holds a second, tiled 8 bytes per
-/// pair while it runs).
+/// (6 or 8 bytes per pair for the result; Floyd-Warshall also holds a tiled working copy
+/// of 6 bytes per pair, `n` rounded up to a multiple of [`FW_TILE`], while it runs).
 ///
 /// ```
 /// use armplan_core::all_pairs::{compute, Engine, Graph};
