@@ -21,6 +21,7 @@
 //! - [`planner`]: queries: connection, table path, optimisation, refining, local planner.
 #![warn(missing_docs)]
 
+pub mod all_pairs;
 pub mod collision;
 pub mod defaults;
 pub mod delaunay;
