@@ -18,6 +18,7 @@
 //! - [`all_pairs`]: all-pairs shortest-path tables (Floyd-Warshall, Dijkstra) and path read-out.
 //! - [`roadmap`]: the roadmap build (IK continuation on sheets, certified edges) and its
 //!   storage format.
+//! - [`spatial`]: k-nearest queries over points (k-d tree).
 //! - [`planner`]: queries: connection, table path, optimisation, refining, local planner.
 #![warn(missing_docs)]
 
@@ -26,7 +27,10 @@ pub mod collision;
 pub mod defaults;
 pub mod delaunay;
 pub mod math;
+pub mod planner;
+pub mod roadmap;
 pub mod robot;
 pub mod sampling;
 pub mod scene;
+pub mod spatial;
 pub mod termination;

@@ -227,3 +227,44 @@ fn run<H: Hop>(
         }
     }
 }
+
+impl Engine {
+    /// The wire name: `"auto"`, `"floyd_warshall"` or `"dijkstra"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Auto => "auto",
+            Engine::FloydWarshall => "floyd_warshall",
+            Engine::Dijkstra => "dijkstra",
+        }
+    }
+
+    /// The engine of a wire name.
+    pub fn from_name(name: &str) -> Option<Engine> {
+        [Engine::Auto, Engine::FloydWarshall, Engine::Dijkstra]
+            .into_iter()
+            .find(|e| e.name() == name)
+    }
+
+    /// A stable one-byte code (scene hash, storage format).
+    pub fn code(self) -> u8 {
+        match self {
+            Engine::Auto => 0,
+            Engine::FloydWarshall => 1,
+            Engine::Dijkstra => 2,
+        }
+    }
+
+    /// The code of a wire name (0 for unknown names).
+    pub fn code_of_name(name: &str) -> u8 {
+        Engine::from_name(name).map_or(0, Engine::code)
+    }
+
+    /// The wire name of a code (`"auto"` for unknown codes).
+    pub fn name_of_code(code: u8) -> &'static str {
+        [Engine::Auto, Engine::FloydWarshall, Engine::Dijkstra]
+            .into_iter()
+            .find(|e| e.code() == code)
+            .unwrap_or(Engine::Auto)
+            .name()
+    }
+}

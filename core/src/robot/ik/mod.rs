@@ -10,7 +10,7 @@ mod analytic;
 mod numeric;
 
 pub use analytic::{Branch, Elbow, IkSolution, PiArm, Shoulder};
-pub use numeric::{DlsParams, solve_position};
+pub use numeric::{DlsParams, solve_position, solve_position_near_posture};
 
 use crate::math::Real;
 

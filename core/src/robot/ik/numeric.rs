@@ -127,6 +127,69 @@ pub fn solve_position(
     }
 }
 
+/// As [`solve_position`], then moves the solution along the self-motion manifold (the
+/// joint motions that leave the end effector in place) towards `posture`: repeated
+/// null-space steps `N (posture - q)`, `N = I - J^+ J`, each followed by a position
+/// re-projection. For a redundant arm this makes the solution a (locally) continuous
+/// function of the target, so nearby targets get nearby configurations whatever the seed's
+/// drift; for a non-redundant arm it changes nothing.
+///
+/// # Errors
+/// As [`solve_position`]; a null-space step that cannot be re-projected is dropped.
+pub fn solve_position_near_posture(
+    robot: &Robot,
+    target: Point3,
+    seed: &[Real],
+    posture: &[Real],
+    params: &DlsParams,
+) -> Result<Joints, IkError> {
+    let mut q = solve_position(robot, target, seed, params)?;
+    let n = robot.dof();
+    if n <= 3 {
+        return Ok(q);
+    }
+    let mut jac = [Vector3::zeros(); MAX_DOF];
+    let polish = DlsParams {
+        max_iterations: 20,
+        ..*params
+    };
+    for _ in 0..POSTURE_STEPS {
+        let frames = robot.fk(&q);
+        robot.position_jacobian(&frames, &mut jac);
+        let jjt = jac[..n]
+            .iter()
+            .fold(Matrix3::zeros(), |acc, c| acc + c * c.transpose());
+        let Some(inv) = (jjt + Matrix3::identity() * 1e-12).try_inverse() else {
+            break;
+        };
+        // d = posture - q; null-space part: d - J^T (J J^T)^-1 J d.
+        let d: Vec<Real> = (0..n).map(|j| posture[j] - q[j]).collect();
+        let jd: Vector3 = (0..n).fold(Vector3::zeros(), |acc, j| acc + jac[j] * d[j]);
+        let y = inv * jd;
+        let mut step = 0.0;
+        let mut trial = q;
+        for j in 0..n {
+            let dn = POSTURE_GAIN * (d[j] - jac[j].dot(&y));
+            trial[j] += dn;
+            step = Real::max(step, dn.abs());
+        }
+        if step < 1e-6 {
+            break;
+        }
+        robot.clamp(&mut trial);
+        match solve_position(robot, target, &trial, &polish) {
+            Ok(next) => q = next,
+            Err(_) => break,
+        }
+    }
+    Ok(q)
+}
+
+/// Null-space steps of [`solve_position_near_posture`].
+const POSTURE_STEPS: usize = 12;
+/// Fraction of the null-space difference taken per step.
+const POSTURE_GAIN: Real = 0.5;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,6 +212,33 @@ mod tests {
             .map(|&(alpha, a, d)| Joint::new(alpha, a, d, -2.0 * PI, 2.0 * PI))
             .collect();
         Robot::new(Convention::Standard, joints, &[0.05]).unwrap()
+    }
+
+    #[test]
+    fn posture_bias_makes_nearby_targets_get_nearby_configurations() {
+        let arm = ur5();
+        let posture = [0.3, -1.2, 1.4, -1.5, -1.4, 0.2];
+        let p0 = arm.end_effector(&posture);
+        // Two very different seeds for two nearby targets.
+        let a = solve_position_near_posture(
+            &arm,
+            p0,
+            &[0.5, -1.0, 1.0, 0.5, 0.8, 1.0],
+            &posture,
+            &DlsParams::default(),
+        )
+        .unwrap();
+        let b = solve_position_near_posture(
+            &arm,
+            p0 + Vector3::new(0.01, 0.0, 0.0),
+            &[0.1, -1.5, 1.8, -2.5, -2.0, -1.0],
+            &posture,
+            &DlsParams::default(),
+        )
+        .unwrap();
+        assert!((arm.end_effector(&a) - p0).norm() < 1e-9);
+        let far = crate::robot::max_joint_step(&a, &b);
+        assert!(far < 0.3, "{a:?} vs {b:?}");
     }
 
     #[test]

@@ -1,0 +1,226 @@
+//! Queries on a prepared roadmap: connect start and goal, read the path from the tables,
+//! then optimise, shortcut, refine and re-verify it (paper 5.1-5.3, DESIGN 1.9-1.11).
+//!
+//! [`Prepared`] holds a scene's collision checker, roadmap and a k-d tree over the
+//! roadmap's points; it is immutable and `Sync`, so any number of threads query it at once.
+//! [`Prepared::plan`] never fails: every outcome, including invalid endpoints and "no
+//! path", is a [`PlanOutcome`].
+
+mod optimise;
+mod query;
+mod refine;
+mod rrt;
+mod status;
+
+pub use status::{EndpointError, Method, Path, PlanOutcome, PlanStats, PlanStatus, Timing};
+
+use crate::collision::{CollisionChecker, CollisionError};
+use crate::math::Real;
+use crate::roadmap::{self, BuildError, Roadmap};
+use crate::robot::ik::{Elbow, PiArm, Shoulder};
+use crate::scene::Scene;
+use crate::spatial::PointIndex;
+use crate::termination::Termination;
+
+/// A start or goal.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Endpoint {
+    /// A joint vector (must be within limits and collision-free).
+    Joints(Vec<Real>),
+    /// An end-effector position; the planner chooses the configuration (IK), optionally
+    /// constrained to an approach angle and branch (paper's arm family only).
+    Position {
+        /// The point.
+        point: [Real; 3],
+        /// Approach angle `t2 + t3 + t4`.
+        phi: Option<Real>,
+        /// Elbow branch.
+        elbow: Option<Elbow>,
+        /// Shoulder branch.
+        shoulder: Option<Shoulder>,
+    },
+}
+
+impl Endpoint {
+    /// A position without constraints.
+    pub fn position(point: [Real; 3]) -> Self {
+        Endpoint::Position {
+            point,
+            phi: None,
+            elbow: None,
+            shoulder: None,
+        }
+    }
+}
+
+/// Query options; defaults per field.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanOptions {
+    /// Post-process (path point optimisation, shortcutting, refining). Default `true`;
+    /// `false` returns the roadmap path as read from the tables.
+    pub optimize: bool,
+    /// Refining step: the largest per-joint difference between returned waypoints when
+    /// optimising (radians, default 0.8 as in the paper).
+    pub step: Real,
+    /// Per-joint weights of the joint differences in path point optimisation (default
+    /// all 1).
+    pub weights: Option<Vec<Real>>,
+    /// Weight of the difference to the goal configuration (the paper's `e2`), default 0.1.
+    pub goal_weight: Real,
+    /// Seed of the shortcutting and local planner RNG (default 1).
+    pub seed: u64,
+    /// Roadmap points tried around each endpoint (default 8).
+    pub neighbours: usize,
+    /// Run the local planner when the roadmap gives nothing (default `true`).
+    pub local_planner: bool,
+    /// Iteration budget of the local planner (default 4,000).
+    pub local_iterations: usize,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        Self {
+            optimize: true,
+            step: 0.8,
+            weights: None,
+            goal_weight: 0.1,
+            seed: 1,
+            neighbours: 8,
+            local_planner: true,
+            local_iterations: 4_000,
+        }
+    }
+}
+
+/// Why a scene could not be prepared.
+#[derive(Debug, thiserror::Error)]
+pub enum PrepareError {
+    /// The collision world could not be built.
+    #[error(transparent)]
+    Collision(#[from] CollisionError),
+    /// The roadmap build failed.
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    /// A stored roadmap does not fit the scene.
+    #[error("the roadmap does not fit the scene: {0}")]
+    Mismatch(&'static str),
+}
+
+/// A scene ready for queries.
+pub struct Prepared {
+    scene: Scene,
+    checker: CollisionChecker,
+    roadmap: Roadmap,
+    index: PointIndex,
+    /// Nodes of point `p`: `first_node[p]..first_node[p + 1]` (nodes are point-major).
+    first_node: Vec<u32>,
+    pi: Option<PiArm>,
+}
+
+impl std::fmt::Debug for Prepared {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Prepared")
+            .field("scene", &self.scene.hash())
+            .field("nodes", &self.roadmap.node_count())
+            .finish()
+    }
+}
+
+impl Prepared {
+    /// Builds the scene's roadmap.
+    ///
+    /// # Errors
+    /// [`PrepareError`].
+    pub fn build(scene: Scene, term: &Termination) -> Result<Self, PrepareError> {
+        let checker = scene.checker()?;
+        let roadmap = roadmap::build(&checker, scene.params(), term)?;
+        Self::assemble(scene, checker, roadmap)
+    }
+
+    /// Wraps a roadmap (e.g. loaded from the store) for its scene.
+    ///
+    /// # Errors
+    /// [`PrepareError::Mismatch`] if the roadmap's dimensions do not fit the scene.
+    pub fn from_roadmap(scene: Scene, roadmap: Roadmap) -> Result<Self, PrepareError> {
+        let checker = scene.checker()?;
+        if roadmap.dof() != scene.robot().dof() {
+            return Err(PrepareError::Mismatch("dof"));
+        }
+        Self::assemble(scene, checker, roadmap)
+    }
+
+    fn assemble(
+        scene: Scene,
+        checker: CollisionChecker,
+        roadmap: Roadmap,
+    ) -> Result<Self, PrepareError> {
+        let points = roadmap.points();
+        let mut first_node = vec![0u32; points.len() + 1];
+        for n in 0..roadmap.node_count() {
+            let p = roadmap.node_point(n);
+            if p >= points.len() || (n > 0 && roadmap.node_point(n - 1) > p) {
+                return Err(PrepareError::Mismatch("nodes are not point-major"));
+            }
+            first_node[p + 1] += 1;
+        }
+        for p in 0..points.len() {
+            first_node[p + 1] += first_node[p];
+        }
+        let (mut with_nodes, mut ids) = (Vec::new(), Vec::new());
+        for (p, point) in points.iter().enumerate() {
+            if first_node[p + 1] > first_node[p] {
+                with_nodes.push(*point);
+                ids.push(p as u32);
+            }
+        }
+        let index = PointIndex::new(&with_nodes, ids);
+        let pi = PiArm::from_robot(scene.robot());
+        Ok(Self {
+            scene,
+            checker,
+            roadmap,
+            index,
+            first_node,
+            pi,
+        })
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The roadmap.
+    pub fn roadmap(&self) -> &Roadmap {
+        &self.roadmap
+    }
+
+    /// The collision checker.
+    pub fn checker(&self) -> &CollisionChecker {
+        &self.checker
+    }
+
+    /// Heap bytes held (roadmap, tables, index).
+    pub fn bytes(&self) -> usize {
+        self.roadmap.bytes() + self.first_node.len() * 4 + self.roadmap.points().len() * 40
+    }
+
+    /// Plans from `start` to `goal`; see the [module documentation](self).
+    ///
+    /// # Complexity
+    /// Table part: `O(k^2)` look-ups for `k` candidate nodes per end plus `O(path)`
+    /// read-out; post-processing `O(path * phi grid)` IK and `O(path)` motion checks.
+    pub fn plan(
+        &self,
+        start: &Endpoint,
+        goal: &Endpoint,
+        options: &PlanOptions,
+        term: &Termination,
+    ) -> PlanOutcome {
+        query::plan(self, start, goal, options, term)
+    }
+
+    fn nodes_of_point(&self, p: usize) -> std::ops::Range<usize> {
+        self.first_node[p] as usize..self.first_node[p + 1] as usize
+    }
+}

@@ -1,0 +1,152 @@
+//! The bounded local planner: RRT-Connect (Kuffner and LaValle, 2000) in joint space with
+//! the certified motion check, seeded. It covers queries the roadmap cannot connect.
+
+use super::Prepared;
+use crate::math::Real;
+use crate::robot::{Joints, joint_distance, max_joint_step};
+use crate::termination::Termination;
+use rand::{RngExt, SeedableRng};
+
+/// Largest per-joint change of one extension.
+const EXTEND_STEP: Real = 0.5;
+
+pub(super) struct RrtResult {
+    pub path: Option<Vec<Joints>>,
+    pub iterations: u32,
+    pub motion_checks: u32,
+}
+
+struct Tree {
+    nodes: Vec<Joints>,
+    parent: Vec<u32>,
+}
+
+impl Tree {
+    fn new(root: Joints) -> Self {
+        Self {
+            nodes: vec![root],
+            parent: vec![u32::MAX],
+        }
+    }
+
+    fn nearest(&self, q: &Joints) -> usize {
+        let mut best = (Real::INFINITY, 0);
+        for (i, n) in self.nodes.iter().enumerate() {
+            let d = joint_distance(n, q);
+            if d < best.0 {
+                best = (d, i);
+            }
+        }
+        best.1
+    }
+
+    /// Root-to-`i` configurations.
+    fn branch(&self, mut i: usize) -> Vec<Joints> {
+        let mut out = vec![self.nodes[i]];
+        while self.parent[i] != u32::MAX {
+            i = self.parent[i] as usize;
+            out.push(self.nodes[i]);
+        }
+        out.reverse();
+        out
+    }
+}
+
+enum Extend {
+    Reached(usize),
+    Advanced(usize),
+    Trapped,
+}
+
+/// Plans from `a` to `b` (both valid) within `max_iterations` and `term`.
+pub(super) fn connect(
+    prep: &Prepared,
+    a: &Joints,
+    b: &Joints,
+    max_iterations: usize,
+    seed: u64,
+    term: &Termination,
+) -> RrtResult {
+    let checker = &prep.checker;
+    let robot = checker.robot();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut trees = [Tree::new(*a), Tree::new(*b)];
+    let mut checks = 0u32;
+    let extend = |tree: &mut Tree, target: &Joints, checks: &mut u32| -> Extend {
+        let near = tree.nearest(target);
+        let from = tree.nodes[near];
+        let step = max_joint_step(&from, target);
+        let (q, reached) = if step <= EXTEND_STEP {
+            (*target, true)
+        } else {
+            let s = EXTEND_STEP / step;
+            let mut q = from;
+            for j in 0..q.len() {
+                q[j] = from[j] + s * (target[j] - from[j]);
+            }
+            (q, false)
+        };
+        *checks += 1;
+        if !checker.is_valid(&q) || !checker.check_motion(&from, &q) {
+            return Extend::Trapped;
+        }
+        tree.nodes.push(q);
+        tree.parent.push(near as u32);
+        let i = tree.nodes.len() - 1;
+        if reached {
+            Extend::Reached(i)
+        } else {
+            Extend::Advanced(i)
+        }
+    };
+    let mut q_rand = *a;
+    for it in 0..max_iterations {
+        if it % 32 == 0 && term.should_stop() {
+            return RrtResult {
+                path: None,
+                iterations: it as u32,
+                motion_checks: checks,
+            };
+        }
+        for (v, j) in q_rand.iter_mut().zip(robot.joints()) {
+            *v = if j.max > j.min {
+                rng.random_range(j.min..=j.max)
+            } else {
+                j.min
+            };
+        }
+        let (first, second) = if it % 2 == 0 { (0, 1) } else { (1, 0) };
+        let new = match extend(&mut trees[first], &q_rand, &mut checks) {
+            Extend::Trapped => continue,
+            Extend::Reached(i) | Extend::Advanced(i) => i,
+        };
+        let target = trees[first].nodes[new];
+        // Connect the other tree to the new node.
+        loop {
+            match extend(&mut trees[second], &target, &mut checks) {
+                Extend::Advanced(_) => continue,
+                Extend::Trapped => break,
+                Extend::Reached(j) => {
+                    let mut from_first = trees[first].branch(new);
+                    let mut from_second = trees[second].branch(j);
+                    from_second.pop(); // the meeting configuration appears in both
+                    from_second.reverse();
+                    from_first.extend(from_second);
+                    if first == 1 {
+                        from_first.reverse();
+                    }
+                    return RrtResult {
+                        path: Some(from_first),
+                        iterations: it as u32 + 1,
+                        motion_checks: checks,
+                    };
+                }
+            }
+        }
+    }
+    RrtResult {
+        path: None,
+        iterations: max_iterations as u32,
+        motion_checks: checks,
+    }
+}

@@ -1,0 +1,178 @@
+//! The canonical scene hash: the `scene_id` of the service and the key of every cache.
+//!
+//! The hash is BLAKE3 over a canonical byte encoding of the *validated* scene, so it is
+//! independent of how the scene was written: JSON key order and whitespace never reach it,
+//! defaults are filled in before it is computed (written out or left out, the same), a
+//! preset robot is expanded into its DH table, obstacles are encoded in canonical form
+//! (unit quaternions with `w >= 0`, unit normals) and sorted (the obstacle list is a set:
+//! order does not change the roadmap), and every float is encoded by its IEEE bits after
+//! mapping `-0.0` to `0.0`. Everything that changes the roadmap is covered: the DH table,
+//! limits, radii, every obstacle number, every roadmap parameter, and
+//! [`ALGORITHM_VERSION`], bumped whenever the build changes its output.
+//!
+//! Encoding (all integers little-endian): `"armplan-scene\0"`, `ALGORITHM_VERSION` (u32),
+//! convention (u8: 0 modified, 1 standard), dof (u32), per joint `alpha a d theta_offset
+//! min max` (f64), per segment radius (f64), obstacle count (u32), each obstacle's encoding
+//! (a tag byte then its numbers, lists prefixed by their length) in sorted byte order,
+//! then `samples seed` (u64), `margin` (f64), `sheets phi_grid` (u64), `max_edge_step`
+//! (f64), engine (u8).
+
+use super::{Obstacle, Scene};
+use crate::math::Real;
+use crate::robot::Convention;
+
+/// Bumped whenever the roadmap build changes what it produces for the same scene.
+pub const ALGORITHM_VERSION: u32 = 1;
+
+/// A scene hash (BLAKE3, 32 bytes). Its `Display` is the 32-hex-digit `scene_id` (the
+/// first 16 bytes).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct SceneHash(pub [u8; 32]);
+
+impl SceneHash {
+    /// The `scene_id` string.
+    pub fn id(&self) -> String {
+        self.0[..16].iter().map(|b| format!("{b:02x}")).collect()
+    }
+}
+
+impl std::fmt::Display for SceneHash {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.id())
+    }
+}
+
+impl std::fmt::Debug for SceneHash {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "SceneHash({})", self.id())
+    }
+}
+
+struct Enc(Vec<u8>);
+
+impl Enc {
+    fn f(&mut self, v: Real) {
+        let v = if v == 0.0 { 0.0 } else { v };
+        self.0.extend_from_slice(&v.to_bits().to_le_bytes());
+    }
+    fn fs(&mut self, v: &[Real]) {
+        for &x in v {
+            self.f(x);
+        }
+    }
+    fn u(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn b(&mut self, v: u8) {
+        self.0.push(v);
+    }
+}
+
+/// A quaternion with its sign fixed (`q` and `-q` are one rotation).
+fn canonical_quaternion(q: &[Real; 4]) -> [Real; 4] {
+    let first = q.iter().copied().find(|v| *v != 0.0).unwrap_or(1.0);
+    if first < 0.0 { q.map(|v| -v) } else { *q }
+}
+
+fn encode_obstacle(o: &Obstacle) -> Vec<u8> {
+    let mut e = Enc(Vec::new());
+    match o {
+        Obstacle::Box {
+            center,
+            size,
+            rotation,
+        } => {
+            e.b(1);
+            e.fs(center);
+            e.fs(size);
+            e.fs(&canonical_quaternion(rotation));
+        }
+        Obstacle::Sphere { center, radius } => {
+            e.b(2);
+            e.fs(center);
+            e.f(*radius);
+        }
+        Obstacle::Cylinder {
+            center,
+            radius,
+            height,
+            rotation,
+        } => {
+            e.b(3);
+            e.fs(center);
+            e.f(*radius);
+            e.f(*height);
+            e.fs(&canonical_quaternion(rotation));
+        }
+        Obstacle::Capsule { a, b, radius } => {
+            e.b(4);
+            e.fs(a);
+            e.fs(b);
+            e.f(*radius);
+        }
+        Obstacle::Convex { points } => {
+            e.b(5);
+            e.u(points.len() as u64);
+            for p in points {
+                e.fs(p);
+            }
+        }
+        Obstacle::Mesh {
+            vertices,
+            triangles,
+        } => {
+            e.b(6);
+            e.u(vertices.len() as u64);
+            for p in vertices {
+                e.fs(p);
+            }
+            e.u(triangles.len() as u64);
+            for t in triangles {
+                for &i in t {
+                    e.u32(i);
+                }
+            }
+        }
+        Obstacle::HalfSpace { normal, offset } => {
+            e.b(7);
+            e.fs(normal);
+            e.f(*offset);
+        }
+    }
+    e.0
+}
+
+/// The canonical hash of a validated scene (see the module documentation).
+pub(crate) fn scene_hash(scene: &Scene) -> SceneHash {
+    let mut e = Enc(Vec::with_capacity(1024));
+    e.0.extend_from_slice(b"armplan-scene\0");
+    e.u32(ALGORITHM_VERSION);
+    let robot = &scene.robot;
+    e.b(match robot.convention() {
+        Convention::Modified => 0,
+        Convention::Standard => 1,
+    });
+    e.u32(robot.dof() as u32);
+    for j in robot.joints() {
+        e.fs(&[j.alpha, j.a, j.d, j.theta_offset, j.min, j.max]);
+    }
+    e.fs(robot.link_radii());
+    let mut obstacles: Vec<Vec<u8>> = scene.obstacles.iter().map(encode_obstacle).collect();
+    obstacles.sort_unstable();
+    e.u32(obstacles.len() as u32);
+    for o in &obstacles {
+        e.0.extend_from_slice(o);
+    }
+    let p = &scene.params;
+    e.u(p.samples as u64);
+    e.u(p.seed);
+    e.f(p.margin);
+    e.u(p.sheets as u64);
+    e.u(p.phi_grid as u64);
+    e.f(p.max_edge_step);
+    e.b(p.engine.code());
+    SceneHash(*blake3::hash(&e.0).as_bytes())
+}

@@ -1,0 +1,280 @@
+//! Queries on the paper scene: the paper's query on seeds 1..5, two seeded sets of random
+//! queries (uniform pairs, and hard pairs whose straight joint motion collides), invalid
+//! endpoints and deadlines. Every returned path is re-checked densely by the independent
+//! [`DenseChecker`].
+
+use crate::oracle::DenseChecker;
+use crate::roadmap::paper;
+use armplan_core::math::Real;
+use armplan_core::planner::{Endpoint, EndpointError, Method, PlanOptions, PlanStatus, Prepared};
+use armplan_core::robot::JointsError;
+use armplan_core::scene::{self, PAPER_GOAL, PAPER_START};
+use armplan_core::termination::Termination;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::OnceLock;
+use std::time::Instant;
+
+/// The dense re-check resolution (radians per joint between samples).
+const DENSE: Real = 1e-3;
+
+fn prepared(seed: u64) -> &'static Prepared {
+    static CELLS: [OnceLock<Prepared>; 5] = [const { OnceLock::new() }; 5];
+    CELLS[(seed - 1) as usize]
+        .get_or_init(|| Prepared::build(paper(seed, 2000), &Termination::never()).unwrap())
+}
+
+fn dense(prep: &Prepared) -> DenseChecker {
+    DenseChecker::new(
+        prep.checker().robot(),
+        prep.scene().obstacles(),
+        prep.checker().margin(),
+    )
+}
+
+fn waypoints(path: &armplan_core::planner::Path) -> Vec<Vec<Real>> {
+    (0..path.len()).map(|i| path.waypoint(i).to_vec()).collect()
+}
+
+#[test]
+fn paper_query_is_found_on_seeds_1_to_5_and_passes_the_dense_check() {
+    for seed in 1..=5 {
+        let prep = prepared(seed);
+        let oracle = dense(prep);
+        for optimize in [false, true] {
+            let options = PlanOptions {
+                optimize,
+                ..Default::default()
+            };
+            let out = prep.plan(
+                &Endpoint::Joints(PAPER_START.to_vec()),
+                &Endpoint::Joints(PAPER_GOAL.to_vec()),
+                &options,
+                &Termination::never(),
+            );
+            assert_eq!(out.status, PlanStatus::Found, "seed {seed}");
+            let path = out.path.unwrap();
+            let w = waypoints(&path);
+            assert_eq!(w[0], PAPER_START.to_vec());
+            assert_eq!(w[w.len() - 1], PAPER_GOAL.to_vec());
+            assert!(
+                oracle.path_valid(&w, DENSE),
+                "seed {seed} optimize {optimize}"
+            );
+            if optimize {
+                assert!(path.max_joint_step <= 0.8 + 1e-12);
+            }
+            eprintln!(
+                "paper query seed {seed} optimize {optimize}: {:?}, {} waypoints, {:.1} cm, {:.2} rad, {:.0} us",
+                out.method,
+                path.len(),
+                path.cartesian_length,
+                path.joint_length,
+                out.timing.total
+            );
+        }
+    }
+}
+
+fn random_valid(prep: &Prepared, rng: &mut ChaCha8Rng) -> Vec<Real> {
+    let c = prep.checker();
+    loop {
+        let q: Vec<Real> = c
+            .robot()
+            .joints()
+            .iter()
+            .map(|j| rng.random_range(j.min..=j.max))
+            .collect();
+        if c.is_valid(&q) {
+            return q;
+        }
+    }
+}
+
+struct SetReport {
+    solved: usize,
+    total: usize,
+    raw_len: f64,
+    opt_len: f64,
+    raw_joint: f64,
+    opt_joint: f64,
+    post_us: Vec<f64>,
+}
+
+fn run_set(prep: &Prepared, hard: bool, n: usize, seed: u64) -> SetReport {
+    let oracle = dense(prep);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut r = SetReport {
+        solved: 0,
+        total: 0,
+        raw_len: 0.0,
+        opt_len: 0.0,
+        raw_joint: 0.0,
+        opt_joint: 0.0,
+        post_us: Vec::new(),
+    };
+    let (mut both, mut raw_found) = (0usize, 0usize);
+    while r.total < n {
+        let a = random_valid(prep, &mut rng);
+        let b = random_valid(prep, &mut rng);
+        if hard == prep.checker().check_motion(&a, &b) {
+            continue;
+        }
+        r.total += 1;
+        let (sa, sb) = (Endpoint::Joints(a.clone()), Endpoint::Joints(b.clone()));
+        let raw = prep.plan(
+            &sa,
+            &sb,
+            &PlanOptions {
+                optimize: false,
+                ..Default::default()
+            },
+            &Termination::never(),
+        );
+        let t = Instant::now();
+        let opt = prep.plan(&sa, &sb, &PlanOptions::default(), &Termination::never());
+        let elapsed = t.elapsed().as_secs_f64() * 1e6;
+        if let Some(p) = &opt.path {
+            r.solved += 1;
+            let w = waypoints(p);
+            assert_eq!(w[0], a);
+            assert_eq!(w[w.len() - 1], b);
+            assert!(
+                oracle.path_valid(&w, DENSE),
+                "optimised path collides: {a:?} -> {b:?}"
+            );
+            r.post_us
+                .push(elapsed - opt.timing.table - opt.timing.connect);
+        }
+        if let Some(p) = &raw.path {
+            raw_found += 1;
+            assert!(oracle.path_valid(&waypoints(p), DENSE), "raw path collides");
+        }
+        if let (Some(p), Some(q)) = (&raw.path, &opt.path) {
+            both += 1;
+            r.raw_len += p.cartesian_length;
+            r.opt_len += q.cartesian_length;
+            r.raw_joint += p.joint_length;
+            r.opt_joint += q.joint_length;
+        }
+    }
+    let b = both.max(1) as f64;
+    r.raw_len /= b;
+    r.opt_len /= b;
+    r.raw_joint /= b;
+    r.opt_joint /= b;
+    r.post_us.sort_by(f64::total_cmp);
+    eprintln!(
+        "{} set: solved {}/{} (raw table path {}), mean cartesian {:.1} -> {:.1} cm, mean joint {:.2} -> {:.2} rad, median query {:.0} us",
+        if hard { "hard" } else { "uniform" },
+        r.solved,
+        r.total,
+        raw_found,
+        r.raw_len,
+        r.opt_len,
+        r.raw_joint,
+        r.opt_joint,
+        r.post_us.get(r.post_us.len() / 2).copied().unwrap_or(0.0)
+    );
+    r
+}
+
+#[test]
+fn uniform_random_queries_succeed_99_percent_and_never_collide() {
+    let r = run_set(prepared(1), false, 200, 11);
+    assert!(r.solved * 100 >= r.total * 99, "{}/{}", r.solved, r.total);
+    assert!(r.opt_len <= r.raw_len);
+}
+
+#[test]
+fn hard_random_queries_succeed_99_percent_and_never_collide() {
+    let r = run_set(prepared(1), true, 200, 12);
+    assert!(r.solved * 100 >= r.total * 99, "{}/{}", r.solved, r.total);
+    assert!(r.opt_len <= r.raw_len);
+}
+
+#[test]
+fn invalid_endpoints_are_typed_outcomes() {
+    let prep = prepared(2);
+    let plan = |s: Endpoint, g: Endpoint| {
+        prep.plan(&s, &g, &PlanOptions::default(), &Termination::never())
+            .status
+    };
+    let goal = Endpoint::Joints(PAPER_GOAL.to_vec());
+    // Inside the box: the forearm through it.
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let colliding = loop {
+        let q: Vec<Real> = prep
+            .checker()
+            .robot()
+            .joints()
+            .iter()
+            .map(|j| rng.random_range(j.min..=j.max))
+            .collect();
+        if !prep.checker().is_valid(&q) {
+            break q;
+        }
+    };
+    assert_eq!(
+        plan(Endpoint::Joints(colliding), goal.clone()),
+        PlanStatus::InvalidStart(EndpointError::InCollision)
+    );
+    assert!(matches!(
+        plan(
+            Endpoint::Joints(vec![0.0, -1.0, 0.0, 0.0, 0.0]),
+            goal.clone()
+        ),
+        PlanStatus::InvalidStart(EndpointError::Joints(JointsError::OutOfLimits {
+            index: 1,
+            ..
+        }))
+    ));
+    assert!(matches!(
+        plan(goal.clone(), Endpoint::Joints(vec![0.0; 3])),
+        PlanStatus::InvalidGoal(EndpointError::Joints(JointsError::WrongLength { .. }))
+    ));
+    assert!(matches!(
+        plan(goal.clone(), Endpoint::position([100.0, 0.0, 0.0])),
+        PlanStatus::InvalidGoal(EndpointError::Unreachable(_))
+    ));
+    // The centre of the box is reachable but every configuration there collides.
+    assert_eq!(
+        plan(goal.clone(), Endpoint::position(scene::PAPER_BOX_CENTER)),
+        PlanStatus::InvalidGoal(EndpointError::InCollision)
+    );
+    assert_eq!(
+        plan(goal, Endpoint::position([Real::NAN, 0.0, 0.0])),
+        PlanStatus::InvalidGoal(EndpointError::NotFinite)
+    );
+}
+
+#[test]
+fn cartesian_goal_ends_exactly_at_the_chosen_ik_solution() {
+    let prep = prepared(3);
+    let out = prep.plan(
+        &Endpoint::Joints(PAPER_START.to_vec()),
+        &Endpoint::position([0.0, 20.0, 0.0]),
+        &PlanOptions::default(),
+        &Termination::never(),
+    );
+    assert_eq!(out.status, PlanStatus::Found);
+    let path = out.path.unwrap();
+    let last = path.positions[path.len() - 1];
+    let err = ((last[0] - 0.0).powi(2) + (last[1] - 20.0).powi(2) + last[2].powi(2)).sqrt();
+    assert!(err < 1e-9, "{last:?}");
+    assert!(dense(prep).path_valid(&waypoints(&path), DENSE));
+}
+
+#[test]
+fn an_expired_deadline_gives_no_path_promptly() {
+    let prep = prepared(4);
+    let out = prep.plan(
+        &Endpoint::Joints(PAPER_START.to_vec()),
+        &Endpoint::Joints(PAPER_GOAL.to_vec()),
+        &PlanOptions::default(),
+        &Termination::after(std::time::Duration::ZERO),
+    );
+    assert_eq!(out.status, PlanStatus::NoPath);
+    assert!(out.stats.timed_out);
+    assert_ne!(out.method, Some(Method::Local));
+}

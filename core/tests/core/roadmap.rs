@@ -1,0 +1,202 @@
+//! Roadmap builds: connectivity on the paper scene and on a 6-DOF arm, determinism,
+//! engine agreement and the storage round trip.
+
+use armplan_core::all_pairs::Engine;
+use armplan_core::roadmap::{self, RoadmapParams, storage};
+use armplan_core::robot::{Convention, Joint, Robot};
+use armplan_core::scene::{Obstacle, Scene};
+use armplan_core::termination::Termination;
+use std::f64::consts::PI;
+
+pub fn paper(seed: u64, samples: usize) -> Scene {
+    Scene::paper(RoadmapParams {
+        seed,
+        samples,
+        ..Default::default()
+    })
+}
+
+fn build(scene: &Scene) -> roadmap::Roadmap {
+    let checker = scene.checker().unwrap();
+    roadmap::build(&checker, scene.params(), &Termination::never()).unwrap()
+}
+
+fn bytes(scene: &Scene, r: &roadmap::Roadmap) -> Vec<u8> {
+    let mut out = Vec::new();
+    storage::write(r, &scene.hash().0, &mut out).unwrap();
+    out
+}
+
+#[test]
+fn paper_scene_is_one_component_for_seeds_1_2_3() {
+    for seed in 1..=3 {
+        let scene = paper(seed, 2000);
+        let r = build(&scene);
+        let s = r.stats();
+        eprintln!("seed {seed}: {s:?}");
+        assert_eq!(s.points, 2000);
+        assert!(s.nodes >= 3000, "{} nodes", s.nodes);
+        assert!(
+            s.largest_component * 100 >= s.nodes * 99,
+            "largest component {} of {} nodes",
+            s.largest_component,
+            s.nodes
+        );
+    }
+}
+
+fn ur5_like() -> Robot {
+    let h = PI / 2.0;
+    let rows = [
+        (h, 0.0, 0.089159),
+        (0.0, -0.425, 0.0),
+        (0.0, -0.39225, 0.0),
+        (h, 0.0, 0.10915),
+        (-h, 0.0, 0.09465),
+        (0.0, 0.0, 0.0823),
+    ];
+    let joints = rows
+        .iter()
+        .map(|&(alpha, a, d)| Joint::new(alpha, a, d, -PI, PI))
+        .collect();
+    Robot::new(Convention::Standard, joints, &[0.04]).unwrap()
+}
+
+#[test]
+fn six_dof_standard_arm_has_one_dominant_component() {
+    let obstacles = vec![
+        Obstacle::HalfSpace {
+            normal: [0.0, 0.0, 1.0],
+            offset: -0.08,
+        },
+        Obstacle::Box {
+            center: [0.5, 0.2, 0.3],
+            size: [0.2, 0.2, 0.2],
+            rotation: [1.0, 0.0, 0.0, 0.0],
+        },
+    ];
+    let scene = Scene::new(
+        ur5_like(),
+        obstacles,
+        RoadmapParams {
+            samples: 1500,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let r = build(&scene);
+    let s = r.stats();
+    eprintln!("ur5-like: {s:?}");
+    assert!(
+        s.largest_component * 100 >= s.nodes * 95,
+        "largest component {} of {} nodes",
+        s.largest_component,
+        s.nodes
+    );
+}
+
+#[test]
+fn builds_are_byte_identical_with_one_or_two_threads() {
+    let scene = paper(4, 600);
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| bytes(&scene, &build(&scene)))
+    };
+    let (a, b) = (run(1), run(2));
+    // The stats block holds wall times, which differ run to run, and so do the checksums
+    // over them: compare everything else.
+    let timings = 88 + 12 * 8..88 + 18 * 8;
+    let checksums = 72..88;
+    assert_eq!(a.len(), b.len());
+    let differ: Vec<usize> = (0..a.len())
+        .filter(|&i| a[i] != b[i] && !timings.contains(&i) && !checksums.contains(&i))
+        .collect();
+    assert!(
+        differ.is_empty(),
+        "bytes differ at {:?}",
+        &differ[..differ.len().min(10)]
+    );
+}
+
+#[test]
+fn engines_agree_on_the_roadmap_tables() {
+    let fw = paper(5, 500);
+    let fw = Scene::new(
+        fw.robot().clone(),
+        fw.obstacles().to_vec(),
+        RoadmapParams {
+            engine: Engine::FloydWarshall,
+            ..*fw.params()
+        },
+    )
+    .unwrap();
+    let dj = Scene::new(
+        fw.robot().clone(),
+        fw.obstacles().to_vec(),
+        RoadmapParams {
+            engine: Engine::Dijkstra,
+            ..*fw.params()
+        },
+    )
+    .unwrap();
+    let (a, b) = (build(&fw), build(&dj));
+    let (ta, tb) = (a.tables(), b.tables());
+    assert_eq!(a.node_count(), b.node_count());
+    for (x, y) in ta.dist_slice().iter().zip(tb.dist_slice()) {
+        assert_eq!(x.is_finite(), y.is_finite());
+        if x.is_finite() {
+            assert!((x - y).abs() <= 1e-5 * x.abs().max(1.0), "{x} vs {y}");
+        }
+    }
+}
+
+#[test]
+fn storage_round_trips_bit_exactly_and_rejects_damage() {
+    let scene = paper(6, 400);
+    let r = build(&scene);
+    let a = bytes(&scene, &r);
+    let (back, hash) = storage::read(&mut a.as_slice(), Some(&scene.hash().0)).unwrap();
+    assert_eq!(hash, scene.hash().0);
+    assert_eq!(bytes(&scene, &back), a);
+    // Truncated.
+    assert!(matches!(
+        storage::read(&mut &a[..a.len() - 3], None),
+        Err(storage::StorageError::Truncated)
+    ));
+    // A flipped payload byte.
+    let mut bad = a.clone();
+    let mid = bad.len() / 2;
+    bad[mid] ^= 0x40;
+    assert!(matches!(
+        storage::read(&mut bad.as_slice(), None),
+        Err(storage::StorageError::Checksum(_))
+    ));
+    // Another version.
+    let mut old = a.clone();
+    old[8] = 99;
+    assert!(matches!(
+        storage::read(&mut old.as_slice(), None),
+        Err(storage::StorageError::Version { found: 99 })
+    ));
+    // Another scene.
+    assert!(matches!(
+        storage::read(&mut a.as_slice(), Some(&[7; 32])),
+        Err(storage::StorageError::OtherScene)
+    ));
+    // Not a roadmap at all, and an empty file.
+    assert!(matches!(
+        storage::read(&mut &b"hello world, this is not a roadmap file at all..............................................."[..], None),
+        Err(storage::StorageError::BadMagic)
+    ));
+    assert!(matches!(
+        storage::read(&mut &[][..], None),
+        Err(storage::StorageError::Truncated)
+    ));
+    // Trailing bytes.
+    let mut long = a.clone();
+    long.push(0);
+    assert!(storage::read(&mut long.as_slice(), None).is_err());
+}
