@@ -1,0 +1,113 @@
+//! Forward and inverse kinematics: `POST /v1/fk` and `POST /v1/ik`, and the names of the
+//! analytic IK branches shared with plan endpoints.
+
+use serde::{Deserialize, Serialize};
+
+use crate::scene::Robot;
+use crate::{Point, Quaternion};
+
+/// Elbow branch of the analytic IK (the `pi-5dof` arm family).
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum Elbow {
+    /// `t3 <= 0`: the elbow above the shoulder-wrist line (for a front shoulder).
+    Up,
+    /// `t3 > 0`.
+    Down,
+}
+
+/// Shoulder branch of the analytic IK: which side of the base axis the arm reaches to.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum Shoulder {
+    /// `t1 = atan2(y, x)`: towards the point.
+    Front,
+    /// `t1 = atan2(y, x) + pi`: leaning back over the base.
+    Back,
+}
+
+/// `POST /v1/fk`: `{"robot", "joints"}`.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FkRequest {
+    /// The arm.
+    pub robot: Robot,
+    /// One value per joint (radians), within the joint limits.
+    pub joints: Vec<f64>,
+}
+
+/// Answer of `POST /v1/fk`.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct FkResponse {
+    /// The end-effector point: the origin of the last frame (robot units).
+    pub position: Point,
+    /// `dof + 1` frames in world coordinates: frame 0 is the base (world) frame, frame `k`
+    /// the pose after the first `k` link transforms. The links' collision capsules run
+    /// between consecutive origins.
+    pub frames: Vec<Frame>,
+}
+
+/// A pose in world coordinates.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Origin (robot units).
+    pub origin: Point,
+    /// Orientation, unit quaternion `[w, x, y, z]`.
+    pub rotation: Quaternion,
+}
+
+/// `POST /v1/ik`: the joint vectors that put the end effector at `position`.
+///
+/// Arms of the `pi-5dof` family are solved analytically: for each approach angle `phi`
+/// (given, or a grid of `phi_grid` values over `[-pi, pi)`) and each branch (given, or all
+/// four), the solutions within the joint limits. Other arms are solved numerically (damped
+/// least squares) from `seed`, or from seeds the service chooses.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct IkRequest {
+    /// The arm.
+    pub robot: Robot,
+    /// Target end-effector point (robot units).
+    pub position: Point,
+    /// Approach angle `phi = t2 + t3 + t4` (radians; analytic solver only). Optional;
+    /// default: every value of the `phi` grid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phi: Option<f64>,
+    /// Elbow branch (analytic solver only). Optional; default: both.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elbow: Option<Elbow>,
+    /// Shoulder branch (analytic solver only). Optional; default: both.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shoulder: Option<Shoulder>,
+    /// Initial joint vector for the numerical solver (radians, one per joint), for arms
+    /// without the analytic solver. Optional; default: seeds chosen by the service.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<Vec<f64>>,
+    /// Number of `phi` values tried when `phi` is not given (analytic solver), `>= 1`.
+    /// Optional; default 32.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phi_grid: Option<usize>,
+}
+
+/// Answer of `POST /v1/ik`. An unreachable point is an empty list, not an error.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct IkResponse {
+    /// Solutions within the joint limits, in a deterministic order (by `phi`, then branch).
+    pub solutions: Vec<IkSolution>,
+}
+
+/// One IK solution.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct IkSolution {
+    /// The joint vector (radians).
+    pub joints: Vec<f64>,
+    /// The approach angle used (radians); analytic solutions only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phi: Option<f64>,
+    /// The elbow branch; analytic solutions only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elbow: Option<Elbow>,
+    /// The shoulder branch; analytic solutions only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shoulder: Option<Shoulder>,
+}

@@ -1,0 +1,364 @@
+//! Planning: `POST /v1/plan` and `POST /v1/plan/batch`.
+//!
+//! A request names its scene by `scene_id` (a scene prepared before, or known to the
+//! store) or carries it inline as `scene`; exactly one of the two must be given. That rule
+//! spans two fields, so serde does not check it: the service rejects both-or-neither with
+//! `invalid_request`.
+
+use std::fmt;
+
+use serde::{Deserialize, Deserializer, Serialize};
+
+use crate::Point;
+use crate::kinematics::{Elbow, Shoulder};
+use crate::problem::Problem;
+use crate::scene::Scene;
+
+/// `POST /v1/plan`: `{"scene_id" | "scene", "start", "goal", "options"?}`.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlanRequest {
+    /// A known scene's id. Exactly one of `scene_id` and `scene`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene_id: Option<String>,
+    /// The scene inline; an unseen one is built (the build is shared with every concurrent
+    /// request for the same scene). Exactly one of `scene_id` and `scene`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene: Option<Scene>,
+    /// Where the path starts.
+    pub start: Endpoint,
+    /// Where the path ends.
+    pub goal: Endpoint,
+    /// Planning options. Optional; default: every option at its default. All-default
+    /// options are left out when serialized.
+    #[serde(default, skip_serializing_if = "PlanOptions::is_empty")]
+    pub options: PlanOptions,
+}
+
+/// A start or goal: a joint vector, or an end-effector point with optional IK hints.
+///
+/// On the wire, `{"joints": [...]}` or `{"position": [x, y, z], "phi"?, "elbow"?,
+/// "shoulder"?}` (no tag). Unknown fields are rejected, and so is an object with both
+/// `joints` and `position` or with neither; the error names the accepted fields.
+#[derive(Serialize, Debug, Clone, PartialEq)]
+#[serde(untagged)]
+pub enum Endpoint {
+    /// `{"joints": [...]}`: a configuration, one value per joint (radians).
+    Joints {
+        /// The joint vector (radians).
+        joints: Vec<f64>,
+    },
+    /// `{"position": [x, y, z], ...}`: an end-effector point; the service picks the
+    /// configuration (by IK, honouring the hints given) that connects best to the roadmap.
+    Position {
+        /// The point (robot units).
+        position: Point,
+        /// Approach angle `phi = t2 + t3 + t4` (radians; analytic IK arms only). Optional;
+        /// default: any.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        phi: Option<f64>,
+        /// Elbow branch (analytic IK arms only). Optional; default: any.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        elbow: Option<Elbow>,
+        /// Shoulder branch (analytic IK arms only). Optional; default: any.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        shoulder: Option<Shoulder>,
+    },
+}
+
+/// Every field an endpoint may have: deserialized first (so unknown fields get serde's
+/// "expected one of" message), then sorted into a variant.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EndpointFields {
+    joints: Option<Vec<f64>>,
+    position: Option<Point>,
+    phi: Option<f64>,
+    elbow: Option<Elbow>,
+    shoulder: Option<Shoulder>,
+}
+
+/// Why an endpoint object has the wrong set of fields.
+struct EndpointShapeError(&'static str);
+
+impl fmt::Display for EndpointShapeError {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(
+            f,
+            "{}: an endpoint is {{\"joints\": [...]}} or {{\"position\": [x, y, z]}} with \
+             optional \"phi\", \"elbow\", \"shoulder\"",
+            self.0
+        )
+    }
+}
+
+impl TryFrom<EndpointFields> for Endpoint {
+    type Error = EndpointShapeError;
+
+    fn try_from(f: EndpointFields) -> Result<Self, Self::Error> {
+        let hints = f.phi.is_some() || f.elbow.is_some() || f.shoulder.is_some();
+        match (f.joints, f.position) {
+            (Some(_), Some(_)) => Err(EndpointShapeError("both `joints` and `position` given")),
+            (Some(_), None) if hints => Err(EndpointShapeError(
+                "`phi`, `elbow` and `shoulder` apply to a `position`, not to `joints`",
+            )),
+            (Some(joints), None) => Ok(Endpoint::Joints { joints }),
+            (None, Some(position)) => Ok(Endpoint::Position {
+                position,
+                phi: f.phi,
+                elbow: f.elbow,
+                shoulder: f.shoulder,
+            }),
+            (None, None) => Err(EndpointShapeError("neither `joints` nor `position` given")),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Endpoint {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        EndpointFields::deserialize(deserializer)?
+            .try_into()
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+/// Planning options (`options`). Every field is optional; `None` means the stated default.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PlanOptions {
+    /// How long to wait for the scene's build (milliseconds). Past it the answer is `503`
+    /// `build_timeout` with `Retry-After`; the build goes on. Default 30000.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wait_ms: Option<u64>,
+    /// `true`: path point optimisation (IK re-solving), refining and shortcutting, then a
+    /// whole-path re-verification. `false`: the roadmap path as read from the tables.
+    /// Default `true`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimize: Option<bool>,
+    /// Planning deadline once the roadmap is ready (milliseconds); a query that runs out of
+    /// it answers `no_path` with a `detail`. Default 1000.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timeout_ms: Option<u64>,
+    /// Refining step: the largest joint difference between adjacent waypoints (radians),
+    /// `> 0`. Default 0.8.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<f64>,
+    /// Seed of the shortcutting RNG. Default 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+}
+
+impl PlanOptions {
+    /// True when every option is left at its default (`None`).
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// Answer of `POST /v1/plan` (`200`, also when no path was found).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct PlanResponse {
+    /// Whether a path was found.
+    pub status: PlanStatus,
+    /// The scene's canonical hash.
+    pub scene_id: String,
+    /// Where the prepared roadmap came from.
+    pub cache: CacheOutcome,
+    /// Which planner produced the answer (for `no_path`: the last one tried).
+    pub method: PlanMethod,
+    /// The path; present when `status` is `found`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<PlannedPath>,
+    /// Time per stage (microseconds).
+    pub timing_us: PlanTiming,
+    /// Why no path was found, or other remarks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+}
+
+impl PlanResponse {
+    /// The single-query answer made of one query's result and the scene it ran on.
+    pub fn new(scene_id: String, cache: CacheOutcome, result: QueryResult) -> Self {
+        let QueryResult {
+            status,
+            method,
+            path,
+            timing_us,
+            detail,
+        } = result;
+        Self {
+            status,
+            scene_id,
+            cache,
+            method,
+            path,
+            timing_us,
+            detail,
+        }
+    }
+}
+
+/// Whether a path was found. "No path" is an answer, not an error.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanStatus {
+    /// A verified collision-free path is in `path`.
+    Found,
+    /// No path was found (start and goal in different components, no local connection, or
+    /// the deadline passed); `detail` says which.
+    NoPath,
+}
+
+/// Where the prepared roadmap came from.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum CacheOutcome {
+    /// In memory already.
+    Hit,
+    /// Built for this request (or by a concurrent one it waited for).
+    Built,
+    /// Read from the on-disk store.
+    Loaded,
+}
+
+/// Which planner produced an answer.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanMethod {
+    /// Start and goal connected to roadmap nodes; the path read from the tables.
+    Roadmap,
+    /// The roadmap, with a local planner connecting a start or goal that reached no node.
+    RoadmapLocal,
+    /// The straight joint-space motion from start to goal was valid.
+    Direct,
+    /// A local planner alone, without the roadmap.
+    Local,
+}
+
+/// A path: waypoints joined by straight joint-space motions, every one verified.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct PlannedPath {
+    /// Waypoints from start to goal (at least two).
+    pub waypoints: Vec<Waypoint>,
+    /// Length of the end-effector trace along the motions (robot units).
+    pub cartesian_length: f64,
+    /// Sum over motions of the Euclidean joint-space distance (radians).
+    pub joint_length: f64,
+    /// Largest single-joint difference between adjacent waypoints (radians).
+    pub max_joint_step: f64,
+}
+
+/// One waypoint.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct Waypoint {
+    /// The configuration (radians).
+    pub joints: Vec<f64>,
+    /// Its end-effector point (robot units).
+    pub position: Point,
+}
+
+/// Time per planning stage, in microseconds; a stage that did not run is 0.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct PlanTiming {
+    /// The whole request, waiting for the build excluded (us).
+    pub total: u64,
+    /// Connecting start and goal to the roadmap, IK included (us).
+    pub connect: u64,
+    /// Choosing the node pair and reading the path from the tables (us).
+    pub table: u64,
+    /// Path point optimisation (us).
+    pub optimize: u64,
+    /// Refining (us).
+    pub refine: u64,
+    /// Shortcutting (us).
+    pub shortcut: u64,
+    /// Re-verifying the whole path (us).
+    pub verify: u64,
+}
+
+/// `POST /v1/plan/batch`: many queries on one scene, `{"scene_id" | "scene", "queries",
+/// "options"?}`. Exactly one of `scene_id` and `scene`, as for [`PlanRequest`].
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BatchRequest {
+    /// A known scene's id.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene_id: Option<String>,
+    /// The scene inline.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene: Option<Scene>,
+    /// The queries, answered in order (at least one; the service bounds the count).
+    pub queries: Vec<Query>,
+    /// Options for every query. Optional; default: every option at its default.
+    #[serde(default, skip_serializing_if = "PlanOptions::is_empty")]
+    pub options: PlanOptions,
+}
+
+/// One query of a batch.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Query {
+    /// Where the path starts.
+    pub start: Endpoint,
+    /// Where the path ends.
+    pub goal: Endpoint,
+}
+
+/// Answer of `POST /v1/plan/batch` (`200`): one item per query, in order.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct BatchResponse {
+    /// The scene's canonical hash.
+    pub scene_id: String,
+    /// Where the prepared roadmap came from.
+    pub cache: CacheOutcome,
+    /// One result per query, in the order of `queries`.
+    pub results: Vec<BatchItem>,
+}
+
+/// The result of one batch query: a plan result, or the reason its start or goal was
+/// rejected (so that one bad query does not fail the batch). Told apart by `status`.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(untagged)]
+pub enum BatchItem {
+    /// `status` `found` or `no_path`.
+    Plan(QueryResult),
+    /// `status` `invalid`.
+    Invalid(InvalidQuery),
+}
+
+/// The result of one query: [`PlanResponse`] without the scene fields.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct QueryResult {
+    /// Whether a path was found.
+    pub status: PlanStatus,
+    /// Which planner produced the answer (for `no_path`: the last one tried).
+    pub method: PlanMethod,
+    /// The path; present when `status` is `found`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<PlannedPath>,
+    /// Time per stage (microseconds).
+    pub timing_us: PlanTiming,
+    /// Why no path was found, or other remarks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+}
+
+/// A batch query whose start or goal was rejected: `{"status": "invalid", "error"}`.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct InvalidQuery {
+    /// Always `invalid`.
+    pub status: InvalidStatus,
+    /// What was wrong (e.g. `start_invalid`, `goal_invalid`, `unreachable`,
+    /// `invalid_joints`), with `field` the path in the batch request (e.g.
+    /// `queries[2].start.joints[3]`).
+    pub error: Problem,
+}
+
+/// The status of a rejected batch query: the single value `invalid`.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InvalidStatus {
+    /// The query's start or goal was rejected.
+    #[default]
+    Invalid,
+}

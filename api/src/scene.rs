@@ -1,0 +1,417 @@
+//! Scenes: the robot, its obstacles and the roadmap parameters that together determine a
+//! prepared roadmap; the status and statistics of a scene's build; the roadmap export.
+//!
+//! A scene's `scene_id` is its canonical hash, computed by the service after defaults are
+//! filled in: stable under key order, whitespace, defaults written out or left out, and
+//! `-0.0`; different for anything that changes the roadmap.
+
+use std::fmt;
+
+use serde::de::value::{MapAccessDeserializer, SeqAccessDeserializer};
+use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Serialize};
+
+use crate::problem::Problem;
+use crate::{Point, Quaternion};
+
+/// Name of the built-in preset for the paper's 5-DOF arm (Pi et al.; cm).
+pub const PI_5DOF: &str = "pi-5dof";
+
+/// A scene: `{"robot": ROBOT, "obstacles": [OBSTACLE...], "roadmap": PARAMS}`.
+///
+/// Body of `POST /v1/scenes`, and the inline `scene` of plan requests.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// The arm: a preset name or a DH table.
+    pub robot: Robot,
+    /// Obstacles, in the robot's unit and world frame. Optional; default: none. An empty
+    /// list is left out when serialized.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<Obstacle>,
+    /// Roadmap parameters. Optional; default: every parameter at its default. An all-default
+    /// (all-`None`) value is left out when serialized.
+    #[serde(default, skip_serializing_if = "RoadmapParams::is_empty")]
+    pub roadmap: RoadmapParams,
+}
+
+/// The arm: either a preset name (`"pi-5dof"`) or a Denavit-Hartenberg table.
+///
+/// On the wire it is a JSON string or a JSON object (no tag). Deserializing dispatches on
+/// the JSON type, so a malformed table reports the table's own error (e.g. an unknown field
+/// of a joint) rather than "matched no variant".
+#[derive(Serialize, Debug, Clone, PartialEq)]
+#[serde(untagged)]
+pub enum Robot {
+    /// A built-in robot by name. Known presets: `"pi-5dof"` (the paper's arm: modified DH,
+    /// cm, link radius 1.0 cm, limits `t1 [-pi,pi], t2 [0,pi], t3 [-pi,pi],
+    /// t4 [-3pi/2,pi/2], t5 [-pi,pi]`). An unknown name is rejected by the service
+    /// (`invalid_robot`).
+    Preset(String),
+    /// Any serial chain of revolute joints given by its DH table.
+    Dh(DhRobot),
+}
+
+impl<'de> Deserialize<'de> for Robot {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct RobotVisitor;
+
+        impl<'de> Visitor<'de> for RobotVisitor {
+            type Value = Robot;
+
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a robot preset name (e.g. \"pi-5dof\") or a DH table object")
+            }
+
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Robot, E> {
+                Ok(Robot::Preset(v.to_owned()))
+            }
+
+            fn visit_string<E: de::Error>(self, v: String) -> Result<Robot, E> {
+                Ok(Robot::Preset(v))
+            }
+
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Robot, A::Error> {
+                DhRobot::deserialize(MapAccessDeserializer::new(map)).map(Robot::Dh)
+            }
+        }
+
+        deserializer.deserialize_any(RobotVisitor)
+    }
+}
+
+/// A serial chain of revolute joints: `{"convention", "joints": [...], "link_radius"}`.
+///
+/// Lengths (`a`, `d`, `link_radius`) are in the robot's unit, which every other length of
+/// the scene shares; angles in radians.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DhRobot {
+    /// How the DH rows are to be read. Required.
+    pub convention: Convention,
+    /// One row per joint, base to tip (1 to 8 joints; the service enforces the bound).
+    pub joints: Vec<DhJoint>,
+    /// Collision radius of the links: one number for all, or one per link. Link `i` is the
+    /// segment from frame `i` to frame `i + 1` (frame 0 is the world origin, the base
+    /// column), so a list has one radius per joint. Robot units, `>= 0`.
+    pub link_radius: LinkRadius,
+}
+
+/// Which Denavit-Hartenberg convention a table is written in.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum Convention {
+    /// Modified (Craig): row `i` is `(alpha_{i-1}, a_{i-1}, d_i, theta_i)` and
+    /// `T_i = Rx(alpha) Dx(a) Rz(theta) Dz(d)`. The paper's convention.
+    Modified,
+    /// Standard (classic): `T_i = Rz(theta) Dz(d) Dx(a) Rx(alpha)`.
+    Standard,
+}
+
+/// One revolute joint: its DH row and its limits.
+///
+/// The DH angle is `theta = q + theta_offset`, `q` being the joint's value in a joint
+/// vector, which must lie in `[min, max]`.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DhJoint {
+    /// Link twist (radians).
+    pub alpha: f64,
+    /// Link length (robot units).
+    pub a: f64,
+    /// Link offset (robot units).
+    pub d: f64,
+    /// Constant added to the joint value to give the DH angle (radians). Optional;
+    /// default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta_offset: Option<f64>,
+    /// Lower joint limit (radians), `<= max`.
+    pub min: f64,
+    /// Upper joint limit (radians).
+    pub max: f64,
+}
+
+/// Link collision radius: one number for every link, or one per link.
+#[derive(Serialize, Debug, Clone, PartialEq)]
+#[serde(untagged)]
+pub enum LinkRadius {
+    /// The same radius for every link (robot units).
+    Uniform(f64),
+    /// One radius per link, base to tip (robot units); as many as there are joints.
+    PerLink(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for LinkRadius {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct RadiusVisitor;
+
+        impl<'de> Visitor<'de> for RadiusVisitor {
+            type Value = LinkRadius;
+
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a link radius: a number, or an array of numbers (one per link)")
+            }
+
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<LinkRadius, E> {
+                Ok(LinkRadius::Uniform(v))
+            }
+
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<LinkRadius, E> {
+                Ok(LinkRadius::Uniform(v as f64))
+            }
+
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<LinkRadius, E> {
+                Ok(LinkRadius::Uniform(v as f64))
+            }
+
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<LinkRadius, A::Error> {
+                Vec::<f64>::deserialize(SeqAccessDeserializer::new(seq)).map(LinkRadius::PerLink)
+            }
+        }
+
+        deserializer.deserialize_any(RadiusVisitor)
+    }
+}
+
+/// One obstacle, tagged by `"type"`. Coordinates in the robot's unit, world frame.
+///
+/// Rotations are optional unit quaternions `[w, x, y, z]` (default: the identity
+/// `[1, 0, 0, 0]`), applied about the obstacle's centre.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Obstacle {
+    /// `{"type": "box", "center", "size", "rotation"?}`: a box with full side lengths
+    /// `size` about `center`.
+    Box {
+        /// Centre.
+        center: Point,
+        /// Full side lengths along the box's local x, y, z axes (not half-extents), each
+        /// `> 0`.
+        size: Point,
+        /// Orientation. Optional; default identity.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        rotation: Option<Quaternion>,
+    },
+    /// `{"type": "sphere", "center", "radius"}`: a ball.
+    Sphere {
+        /// Centre.
+        center: Point,
+        /// Radius, `> 0`.
+        radius: f64,
+    },
+    /// `{"type": "cylinder", "center", "radius", "height", "rotation"?}`: a solid cylinder
+    /// whose axis is its local z axis, `height` long, centred on `center`.
+    Cylinder {
+        /// Centre (midpoint of the axis).
+        center: Point,
+        /// Radius, `> 0`.
+        radius: f64,
+        /// Full height along the local z axis, `> 0`.
+        height: f64,
+        /// Orientation. Optional; default identity (axis along world z).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        rotation: Option<Quaternion>,
+    },
+    /// `{"type": "capsule", "a", "b", "radius"}`: the segment `a`-`b` swept by a ball.
+    Capsule {
+        /// One end of the core segment.
+        a: Point,
+        /// The other end.
+        b: Point,
+        /// Radius, `> 0`.
+        radius: f64,
+    },
+    /// `{"type": "convex", "points"}`: the convex hull of `points` (at least 4, not all
+    /// coplanar).
+    Convex {
+        /// The points `[[x, y, z], ...]`.
+        points: Vec<Point>,
+    },
+    /// `{"type": "mesh", "vertices", "triangles"}`: a triangle mesh, treated as a surface
+    /// (an arm link entirely inside a closed mesh does not touch it; use `convex` or boxes
+    /// for solids).
+    Mesh {
+        /// Vertices `[[x, y, z], ...]`.
+        vertices: Vec<Point>,
+        /// Triangles as zero-based indices into `vertices`, `[[i, j, k], ...]`.
+        triangles: Vec<[u32; 3]>,
+    },
+    /// `{"type": "halfspace", "normal", "offset"}`: the solid half-space of points `p` with
+    /// `normal . p <= offset` (`normal` is normalised first), e.g. a floor just below the
+    /// base: `normal = [0, 0, 1]`, `offset = -0.1` fills everything below `z = -0.1`.
+    #[serde(rename = "halfspace")]
+    HalfSpace {
+        /// Outward normal (non-zero; need not be unit length).
+        normal: Point,
+        /// Offset along the unit normal (robot units).
+        offset: f64,
+    },
+}
+
+/// Roadmap parameters (`PARAMS`). Every field is optional; `None` means the default stated
+/// on the field (the defaults of `armplan-core`'s `defaults` module).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RoadmapParams {
+    /// Collision-free Monte-Carlo samples (end-effector points) to draw. Default 2000;
+    /// `1..=30000` (the all-pairs tables grow with the square of the node count).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<usize>,
+    /// Seed of the sampler: the same scene and seed give the same roadmap, byte for byte.
+    /// Default 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// Safety margin added to every link radius (robot units), `>= 0`. Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
+    /// Configurations per point (IK sheets; two are elbow up and elbow down), `1..=4`.
+    /// Default 2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sheets: Option<usize>,
+    /// Approach angles `phi` tried per point and branch by the analytic IK (a grid over
+    /// `[-pi, pi)`), `>= 1`. Default 32.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phi_grid: Option<usize>,
+    /// Largest per-joint difference of a kept roadmap edge (radians), `> 0`. Default 1.0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_edge_step: Option<f64>,
+    /// All-pairs shortest-path engine. Default `auto`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub engine: Option<Engine>,
+}
+
+impl RoadmapParams {
+    /// True when every parameter is left at its default (`None`).
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// Which algorithm fills the all-pairs distance and next-hop tables. Both give the same
+/// reachability and, to float precision, the same distances.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Engine {
+    /// Chosen by graph size and density. The default.
+    #[default]
+    Auto,
+    /// Blocked, parallel Floyd-Warshall (the paper's algorithm).
+    FloydWarshall,
+    /// Dijkstra from every source (faster on sparse graphs).
+    Dijkstra,
+}
+
+/// The state of a scene and, once it is ready, its statistics: the answer of
+/// `POST /v1/scenes` (`202` while building, `200` otherwise) and `GET /v1/scenes/{id}`.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct SceneStatus {
+    /// The scene's canonical hash (lowercase hex).
+    pub scene_id: String,
+    /// Where its build stands.
+    pub status: BuildState,
+    /// Roadmap statistics; present when `status` is `ready`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stats: Option<SceneStats>,
+    /// Why the build failed (code `scene_failed`); present when `status` is `failed`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<Problem>,
+}
+
+/// Where a scene's build stands.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum BuildState {
+    /// The roadmap is being built.
+    Building,
+    /// The roadmap is prepared; plan requests are answered from it.
+    Ready,
+    /// The build failed (e.g. no collision-free samples could be drawn); see `error`.
+    Failed,
+}
+
+/// Statistics of a prepared roadmap.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct SceneStats {
+    /// Collision-free Monte-Carlo samples (end-effector points).
+    pub points: usize,
+    /// Graph nodes: (point, sheet) pairs that carry a configuration.
+    pub nodes: usize,
+    /// Candidate edges from the Delaunay tetrahedralisation.
+    pub candidate_edges: usize,
+    /// Candidate edges kept (valid motion, within `max_edge_step`).
+    pub kept_edges: usize,
+    /// Self-motion edges joining two configurations of one point.
+    pub self_motion_edges: usize,
+    /// Connected components of the graph.
+    pub components: usize,
+    /// Nodes in the largest component.
+    pub largest_component: usize,
+    /// Bytes held by the all-pairs distance and next-hop tables.
+    pub table_bytes: u64,
+    /// The all-pairs engine that ran: `floyd_warshall` or `dijkstra`.
+    pub engine: String,
+    /// Build time per stage (milliseconds).
+    pub timing_ms: BuildTiming,
+}
+
+/// Build time per stage, in milliseconds. `total` is the whole build, so it is at least
+/// the sum of the stages.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct BuildTiming {
+    /// Monte-Carlo sampling and collision filtering (ms).
+    pub sampling: f64,
+    /// Delaunay tetrahedralisation (ms).
+    pub delaunay: f64,
+    /// IK continuation over the sheets (ms).
+    pub continuation: f64,
+    /// Edge motion checks (ms).
+    pub edges: f64,
+    /// All-pairs tables (ms).
+    pub tables: f64,
+    /// The whole build (ms).
+    pub total: f64,
+}
+
+/// The roadmap of a ready scene, for a viewer: the answer of
+/// `GET /v1/scenes/{scene_id}/roadmap?limit=N`.
+///
+/// At most `limit` points are returned (the first ones, in point order; default 5000,
+/// `1..=30000`), with the nodes on those points and the edges between returned nodes.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct RoadmapExport {
+    /// The scene's canonical hash.
+    pub scene_id: String,
+    /// End-effector points `[x, y, z]` (robot units); a point's index is its id.
+    pub points: Vec<Point>,
+    /// Graph nodes, in node order; an edge's indices refer to this list.
+    pub nodes: Vec<RoadmapNode>,
+    /// Kept edges (Delaunay and self-motion) as pairs of indices into `nodes`, smaller
+    /// index first, sorted.
+    pub edges: Vec<[u32; 2]>,
+    /// True when `limit` cut the export short of the whole roadmap.
+    pub truncated: bool,
+    /// Sizes of the whole roadmap.
+    pub totals: RoadmapTotals,
+}
+
+/// One graph node: a point and the sheet whose configuration it carries.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct RoadmapNode {
+    /// Index into `points`.
+    pub point: u32,
+    /// Sheet index (`0..sheets`).
+    pub sheet: u32,
+    /// The node's configuration (radians).
+    pub joints: Vec<f64>,
+}
+
+/// Sizes of a whole roadmap, whatever part of it an export returns.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct RoadmapTotals {
+    /// Points.
+    pub points: usize,
+    /// Nodes.
+    pub nodes: usize,
+    /// Edges.
+    pub edges: usize,
+}
