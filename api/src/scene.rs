@@ -89,7 +89,7 @@ impl<'de> Deserialize<'de> for Robot {
 pub struct DhRobot {
     /// How the DH rows are to be read. Required.
     pub convention: Convention,
-    /// One row per joint, base to tip (1 to 8 joints; the service enforces the bound).
+    /// One row per joint, base to tip (1 to 12 joints).
     pub joints: Vec<DhJoint>,
     /// Collision radius of the links: one number for all, or one per link. Link `i` is the
     /// segment from frame `i` to frame `i + 1` (frame 0 is the world origin, the base
@@ -305,7 +305,7 @@ pub enum Engine {
 /// `POST /v1/scenes` (`202` while building, `200` otherwise) and `GET /v1/scenes/{id}`.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 pub struct SceneStatus {
-    /// The scene's canonical hash (lowercase hex).
+    /// The scene's canonical hash, opaque to clients.
     pub scene_id: String,
     /// Where its build stands.
     pub status: BuildState,

@@ -1,0 +1,1430 @@
+openapi: 3.1.0
+jsonSchemaDialect: https://spec.openapis.org/oas/3.1/dialect/base
+info:
+  title: armplan
+  version: 0.1.0
+  summary: Collision-free paths for robot arms from Monte-Carlo Delaunay roadmaps.
+  license:
+    name: MIT OR Apache-2.0
+    identifier: MIT OR Apache-2.0
+  description: |
+    armplan plans collision-free paths for serial robot arms. A *scene* (robot, obstacles,
+    roadmap parameters) is prepared once: Monte-Carlo joint samples, a 3D Delaunay roadmap
+    over their end-effector points with IK continuation on sheets, and all-pairs shortest-path
+    tables. Queries are then answered from the tables and post-processed (path point
+    optimisation, refining, shortcutting, whole-path re-verification).
+
+    **Units.** Lengths and positions are in the robot's unit: centimetres for the built-in
+    `pi-5dof` arm, otherwise whatever unit its DH table is written in (e.g. metres); every
+    length of a scene (DH lengths, link radii, obstacles, margin) shares that unit. Angles and
+    joint values are radians. Durations carry their unit in the field name (`_ms`, `_us`,
+    `_s`). Rotations are unit quaternions `[w, x, y, z]`.
+
+    **scene_id.** A scene's id is its canonical hash, computed after defaults are filled in:
+    stable under key order, whitespace, defaults written out or left out, and `-0.0`;
+    different for anything that changes the roadmap. Posting the same scene twice names the
+    same roadmap; plan requests may carry the scene inline or name it by `scene_id`.
+
+    **Defaults.** Optional request fields have the defaults stated in their schemas.
+    Request bodies reject unknown fields. Responses may gain fields; clients should ignore
+    fields they do not know.
+
+    **Errors** are `application/problem+json` (RFC 9457) with a stable `code` and, where one
+    field is at fault, `field` (a path into the request body such as
+    `scene.obstacles[2].size[1]`). Outcomes are not errors: "no path" is a `200` answer with
+    `status: no_path`. Any route answers `404` `not_found` for an unknown path and `405`
+    `method_not_allowed` for a method it does not accept.
+servers:
+  - url: http://127.0.0.1:8080
+    description: The default `armplan serve --listen` address.
+tags:
+  - name: scenes
+    description: Prepare, inspect, export and evict roadmaps.
+  - name: planning
+    description: Single and batch path queries.
+  - name: kinematics
+    description: Forward and inverse kinematics of any supported arm.
+  - name: operations
+    description: Health, readiness and metrics.
+
+paths:
+  /v1/scenes:
+    post:
+      tags: [scenes]
+      operationId: createScene
+      summary: Start preparing a scene's roadmap, or report it prepared.
+      description: |
+        Validates the scene and starts its build (shared with every concurrent request for
+        the same scene). Answers `202` with `status: building` while it runs, or `200` with
+        `status: ready` and `stats` when the roadmap is prepared already (in memory or in
+        the store), or `200` with `status: failed` and `error` when its build failed.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/Scene'}
+            examples:
+              paper:
+                summary: The paper's arm and obstacle (cm)
+                x-file: api/examples/paper-scene.json
+                value:
+                  robot: pi-5dof
+                  obstacles:
+                  - type: box
+                    center: [6.5, 15.5, 9.0]
+                    size: [10, 13, 10]
+                  roadmap: {samples: 2000, seed: 1}
+              ur5:
+                summary: A UR5-like standard-DH arm (m) over a floor, beside a box
+                x-file: api/examples/scene-ur5.json
+                value:
+                  robot:
+                    convention: standard
+                    joints:
+                    - {alpha: 1.5707963267948966, a: 0.0, d: 0.089159, min: -6.283185307179586, max: 6.283185307179586}
+                    - {alpha: 0.0, a: -0.425, d: 0.0, min: -6.283185307179586, max: 6.283185307179586}
+                    - {alpha: 0.0, a: -0.39225, d: 0.0, min: -3.141592653589793, max: 3.141592653589793}
+                    - {alpha: 1.5707963267948966, a: 0.0, d: 0.10915, min: -6.283185307179586, max: 6.283185307179586}
+                    - {alpha: -1.5707963267948966, a: 0.0, d: 0.09465, min: -6.283185307179586, max: 6.283185307179586}
+                    - {alpha: 0.0, a: 0.0, d: 0.0823, theta_offset: 0.0, min: -6.283185307179586, max: 6.283185307179586}
+                    link_radius: [0.06, 0.05, 0.04, 0.04, 0.04, 0.03]
+                  obstacles:
+                  - type: halfspace
+                    normal: [0, 0, 1]
+                    offset: -0.08
+                  - type: box
+                    center: [0.35, 0.35, 0.2]
+                    size: [0.2, 0.2, 0.4]
+                    rotation: [0.9238795325112867, 0.0, 0.0, 0.3826834323650898]
+                  roadmap: {samples: 3000, seed: 7, margin: 0.005, max_edge_step: 0.8, engine: dijkstra}
+      responses:
+        '200':
+          description: The roadmap is prepared (`ready`) or its build failed (`failed`).
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SceneStatus'}
+              examples:
+                ready:
+                  x-file: api/examples/response-scene-ready.json
+                  value:
+                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
+                    status: ready
+                    stats:
+                      points: 2000
+                      nodes: 3874
+                      candidate_edges: 13412
+                      kept_edges: 10987
+                      self_motion_edges: 1702
+                      components: 2
+                      largest_component: 3861
+                      table_bytes: 90036504
+                      engine: dijkstra
+                      timing_ms: {sampling: 38.2, delaunay: 9.7, continuation: 61.4, edges: 142.9, tables: 301.5, total: 556.3}
+                failed:
+                  x-file: api/examples/response-scene-failed.json
+                  value:
+                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
+                    status: failed
+                    error: {type: 'urn:armplan:problem:scene_failed', title: Scene build failed, status: 422, detail: 'sampling
+                        drew 400000 configurations and found 0 collision-free ones: the obstacles cover the arm''s workspace',
+                      code: scene_failed}
+        '202':
+          description: The build has started (or was running already).
+          headers:
+            Location:
+              description: The scene's status resource, `/v1/scenes/{scene_id}`.
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SceneStatus'}
+              examples:
+                building:
+                  x-file: api/examples/response-scene-building.json
+                  value:
+                    {scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f, status: building}
+        '400': {$ref: '#/components/responses/MalformedJson'}
+        '413': {$ref: '#/components/responses/BodyTooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/ValidationFailed'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+        '500': {$ref: '#/components/responses/Internal'}
+
+  /v1/scenes/{scene_id}:
+    parameters:
+      - $ref: '#/components/parameters/SceneId'
+    get:
+      tags: [scenes]
+      operationId: getScene
+      summary: A scene's build status and, once ready, its statistics.
+      responses:
+        '200':
+          description: The scene's status.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SceneStatus'}
+              examples:
+                ready:
+                  x-file: api/examples/response-scene-ready.json
+                  value:
+                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
+                    status: ready
+                    stats:
+                      points: 2000
+                      nodes: 3874
+                      candidate_edges: 13412
+                      kept_edges: 10987
+                      self_motion_edges: 1702
+                      components: 2
+                      largest_component: 3861
+                      table_bytes: 90036504
+                      engine: dijkstra
+                      timing_ms: {sampling: 38.2, delaunay: 9.7, continuation: 61.4, edges: 142.9, tables: 301.5, total: 556.3}
+                building:
+                  x-file: api/examples/response-scene-building.json
+                  value:
+                    {scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f, status: building}
+                failed:
+                  x-file: api/examples/response-scene-failed.json
+                  value:
+                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
+                    status: failed
+                    error: {type: 'urn:armplan:problem:scene_failed', title: Scene build failed, status: 422, detail: 'sampling
+                        drew 400000 configurations and found 0 collision-free ones: the obstacles cover the arm''s workspace',
+                      code: scene_failed}
+        '404': {$ref: '#/components/responses/UnknownScene'}
+        '500': {$ref: '#/components/responses/Internal'}
+    delete:
+      tags: [scenes]
+      operationId: deleteScene
+      summary: Evict a scene's roadmap from memory and from the store.
+      description: A build in progress is cancelled. A later request for the scene rebuilds it.
+      responses:
+        '204':
+          description: Evicted.
+        '404': {$ref: '#/components/responses/UnknownScene'}
+        '500': {$ref: '#/components/responses/Internal'}
+
+  /v1/scenes/{scene_id}/roadmap:
+    parameters:
+      - $ref: '#/components/parameters/SceneId'
+    get:
+      tags: [scenes]
+      operationId: getRoadmap
+      summary: Export a prepared roadmap for a viewer.
+      description: |
+        The first `limit` points (in point order), the graph nodes on them with their sheet
+        and configuration, and the kept edges between returned nodes as pairs of node
+        indices. `truncated` tells whether `limit` cut the roadmap short; `totals` gives the
+        whole roadmap's sizes.
+      parameters:
+        - name: limit
+          in: query
+          required: false
+          description: The most points to return (and their nodes and the edges among them).
+          schema: {type: integer, minimum: 1, maximum: 30000, default: 5000}
+        - name: wait_ms
+          in: query
+          required: false
+          description: |
+            How long to wait for a build in progress (milliseconds); past it the answer is
+            `503` `build_timeout` with `Retry-After`.
+          schema: {type: integer, minimum: 0, default: 0}
+      responses:
+        '200':
+          description: The roadmap, or its first `limit` points.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/RoadmapExport'}
+              examples:
+                small:
+                  summary: Three points on two sheets (limit=3)
+                  x-file: api/examples/response-roadmap.json
+                  value:
+                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
+                    points:
+                    - [20.9481, 8.8567, 21.3138]
+                    - [22.0405, 12.0408, 18.8004]
+                    - [17.5983, 8.501, 25.1056]
+                    nodes:
+                    - point: 0
+                      sheet: 0
+                      joints: [0.4, 1.2, -0.5, -2.9, 0.0]
+                    - point: 0
+                      sheet: 1
+                      joints: [0.4, 0.6467, 0.5, -3.3467, 0.0]
+                    - point: 1
+                      sheet: 0
+                      joints: [0.5, 1.1, -0.6, -2.7, 0.0]
+                    - point: 1
+                      sheet: 1
+                      joints: [0.5, 0.4355, 0.6, -3.2355, 0.0]
+                    - point: 2
+                      sheet: 0
+                      joints: [0.45, 1.3, -0.3, -3.1, 0.0]
+                    - point: 2
+                      sheet: 1
+                      joints: [0.45, 0.9685, 0.3, -3.3685, 0.0]
+                    edges:
+                    - [0, 1]
+                    - [0, 2]
+                    - [0, 4]
+                    - [1, 3]
+                    - [2, 3]
+                    - [2, 4]
+                    - [4, 5]
+                    truncated: true
+                    totals: {points: 2000, nodes: 3874, edges: 12689}
+        '404': {$ref: '#/components/responses/UnknownScene'}
+        '422': {$ref: '#/components/responses/ValidationFailed'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+        '500': {$ref: '#/components/responses/Internal'}
+
+  /v1/plan:
+    post:
+      tags: [planning]
+      operationId: plan
+      summary: Plan a collision-free path from start to goal.
+      description: |
+        Names the scene by `scene_id` or carries it inline as `scene` (exactly one). An
+        unseen inline scene is built first, the build shared with every concurrent request
+        for the same scene; waiting is bounded by `options.wait_ms`, past which the answer
+        is `503` `build_timeout` with `Retry-After` (the build goes on). "No path" is a
+        `200` answer with `status: no_path`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/PlanRequest'}
+            examples:
+              paper:
+                summary: The paper's query, joint vector to joint vector
+                x-file: api/examples/plan-paper.json
+                value:
+                  scene:
+                    robot: pi-5dof
+                    obstacles:
+                    - type: box
+                      center: [6.5, 15.5, 9.0]
+                      size: [10, 13, 10]
+                    roadmap: {samples: 2000, seed: 1}
+                  start:
+                    joints: [1.11, 1.23, -0.13, -4.07, 0.0]
+                  goal:
+                    joints: [1.57, 1.02, -1.82, -1.82, 0.0]
+                  options: {wait_ms: 30000, optimize: true, timeout_ms: 1000, step: 0.8, seed: 1}
+              jointsToPosition:
+                summary: From the paper's start to the point (0, 20, 0)
+                x-file: api/examples/plan-joints-to-position.json
+                value:
+                  scene:
+                    robot: pi-5dof
+                    obstacles:
+                    - type: box
+                      center: [6.5, 15.5, 9.0]
+                      size: [10, 13, 10]
+                    roadmap: {samples: 2000, seed: 1}
+                  start:
+                    joints: [1.11, 1.23, -0.13, -4.07, 0.0]
+                  goal:
+                    position: [0, 20, 0]
+      responses:
+        '200':
+          description: A path was found (`found`), or none was (`no_path`).
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/PlanResponse'}
+              examples:
+                found:
+                  x-file: api/examples/response-plan.json
+                  value:
+                    status: found
+                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
+                    cache: hit
+                    method: roadmap
+                    path:
+                      waypoints:
+                      - joints: [1.11, 1.23, -0.13, -4.07, 0.0]
+                        position: [4.9655, 10.0022, 19.9949]
+                      - joints: [1.365, 1.34, -0.615, -3.635, 0.0]
+                        position: [2.9634, 14.1957, 17.5557]
+                      - joints: [1.62, 1.45, -1.1, -3.2, 0.0]
+                        position: [-0.8104, 16.4573, 13.8652]
+                      - joints: [1.595, 1.235, -1.46, -2.51, 0.0]
+                        position: [-0.4918, 20.316, 6.6288]
+                      - joints: [1.57, 1.02, -1.82, -1.82, 0.0]
+                        position: [0.0159, 19.9688, -0.0045]
+                      cartesian_length: 26.175
+                      joint_length: 3.0321
+                      max_joint_step: 0.69
+                    timing_us: {total: 412, connect: 96, table: 3, optimize: 141, refine: 22, shortcut: 87, verify: 54}
+                noPath:
+                  x-file: api/examples/response-plan-no-path.json
+                  value:
+                    status: no_path
+                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
+                    cache: loaded
+                    method: roadmap_local
+                    timing_us: {total: 1830, connect: 1790, table: 4, optimize: 0, refine: 0, shortcut: 0, verify: 0}
+                    detail: the goal connects to no roadmap node in the start's component, and the local planner found no
+                      connection
+        '400': {$ref: '#/components/responses/MalformedJson'}
+        '404': {$ref: '#/components/responses/UnknownScene'}
+        '413': {$ref: '#/components/responses/BodyTooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/ValidationFailed'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+        '500': {$ref: '#/components/responses/Internal'}
+
+  /v1/plan/batch:
+    post:
+      tags: [planning]
+      operationId: planBatch
+      summary: Plan many queries on one scene.
+      description: |
+        Like `/v1/plan` for each query, in order. A query whose start or goal is rejected
+        (in collision, out of limits, unreachable, wrong length) gives an item with
+        `status: invalid` and its problem, so one bad query does not fail the batch; a bad
+        scene or options still fail the whole request.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/BatchRequest'}
+            examples:
+              paper:
+                summary: Three queries on the paper's scene
+                x-file: api/examples/batch.json
+                value:
+                  scene:
+                    robot: pi-5dof
+                    obstacles:
+                    - type: box
+                      center: [6.5, 15.5, 9.0]
+                      size: [10, 13, 10]
+                    roadmap: {samples: 2000, seed: 1}
+                  queries:
+                  - start:
+                      joints: [1.11, 1.23, -0.13, -4.07, 0.0]
+                    goal:
+                      joints: [1.57, 1.02, -1.82, -1.82, 0.0]
+                  - start:
+                      joints: [1.11, 1.23, -0.13, -4.07, 0.0]
+                    goal:
+                      position: [0, 20, 0]
+                  - start:
+                      position: [5, 10, 20]
+                      phi: -2.97
+                      elbow: up
+                      shoulder: front
+                    goal:
+                      joints: [0.0, 1.57, 0.0, -1.57, 0.0]
+                  options: {optimize: true}
+      responses:
+        '200':
+          description: One result per query, in order.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/BatchResponse'}
+              examples:
+                mixed:
+                  x-file: api/examples/response-batch.json
+                  value:
+                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
+                    cache: built
+                    results:
+                    - status: found
+                      method: roadmap
+                      path:
+                        waypoints:
+                        - joints: [1.11, 1.23, -0.13, -4.07, 0.0]
+                          position: [4.9655, 10.0022, 19.9949]
+                        - joints: [1.365, 1.34, -0.615, -3.635, 0.0]
+                          position: [2.9634, 14.1957, 17.5557]
+                        - joints: [1.62, 1.45, -1.1, -3.2, 0.0]
+                          position: [-0.8104, 16.4573, 13.8652]
+                        - joints: [1.595, 1.235, -1.46, -2.51, 0.0]
+                          position: [-0.4918, 20.316, 6.6288]
+                        - joints: [1.57, 1.02, -1.82, -1.82, 0.0]
+                          position: [0.0159, 19.9688, -0.0045]
+                        cartesian_length: 26.175
+                        joint_length: 3.0321
+                        max_joint_step: 0.69
+                      timing_us: {total: 412, connect: 96, table: 3, optimize: 141, refine: 22, shortcut: 87, verify: 54}
+                    - status: found
+                      method: roadmap_local
+                      path:
+                        waypoints:
+                        - joints: [1.11, 1.23, -0.13, -4.07, 0.0]
+                          position: [4.9655, 10.0022, 19.9949]
+                        - joints: [1.3, 1.5, -0.9, -3.1, 0.0]
+                          position: [4.8398, 17.4335, 18.532]
+                        - joints: [1.5708, 1.018, -2.0552, -1.319, 0.0]
+                          position: [0.0, 20.0, 0.0]
+                        cartesian_length: 29.314
+                        joint_length: 3.4753
+                        max_joint_step: 1.781
+                      timing_us: {total: 655, connect: 310, table: 2, optimize: 150, refine: 18, shortcut: 112, verify: 61}
+                    - status: invalid
+                      error: {type: 'urn:armplan:problem:start_invalid', title: Start configuration invalid, status: 422,
+                        detail: the start configuration collides with obstacle 0 (box), code: start_invalid, field: 'queries[2].start'}
+        '400': {$ref: '#/components/responses/MalformedJson'}
+        '404': {$ref: '#/components/responses/UnknownScene'}
+        '413': {$ref: '#/components/responses/BodyTooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/ValidationFailed'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+        '500': {$ref: '#/components/responses/Internal'}
+
+  /v1/fk:
+    post:
+      tags: [kinematics]
+      operationId: forwardKinematics
+      summary: Frames and end-effector point of a joint vector.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/FkRequest'}
+            examples:
+              paperStart:
+                summary: The paper's start configuration, about (5, 10, 20) cm
+                x-file: api/examples/fk.json
+                value:
+                  robot: pi-5dof
+                  joints: [1.11, 1.23, -0.13, -4.07, 0.0]
+      responses:
+        '200':
+          description: The end-effector point and every frame.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/FkResponse'}
+              examples:
+                paperStart:
+                  x-file: api/examples/response-fk.json
+                  value:
+                    position: [4.9655, 10.0022, 19.9949]
+                    frames:
+                    - origin: [0.0, 0.0, 0.0]
+                      rotation: [1.0, 0.0, 0.0, 0.0]
+                    - origin: [0.0, 0.0, 10.3]
+                      rotation: [0.8499, 0.0, 0.0, 0.526943]
+                    - origin: [0.0, 0.0, 10.3]
+                      rotation: [0.275879, 0.705834, -0.042401, 0.651069]
+                    - origin: [1.5308, 3.0836, 20.0076]
+                      rotation: [0.317586, 0.707098, 0.003536, 0.631775]
+                    - origin: [4.0924, 8.2434, 31.326]
+                      rotation: [0.422732, -0.319737, 0.630689, -0.566831]
+                    - origin: [4.9655, 10.0022, 19.9949]
+                      rotation: [0.072829, -0.525005, 0.846774, 0.045154]
+        '400': {$ref: '#/components/responses/MalformedJson'}
+        '413': {$ref: '#/components/responses/BodyTooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/ValidationFailed'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+        '500': {$ref: '#/components/responses/Internal'}
+
+  /v1/ik:
+    post:
+      tags: [kinematics]
+      operationId: inverseKinematics
+      summary: Joint vectors that reach a point.
+      description: |
+        Analytic for the `pi-5dof` arm family (per approach angle `phi` and branch), damped
+        least squares from `seed` otherwise. An unreachable point answers `200` with no
+        solutions.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/IkRequest'}
+            examples:
+              paperGoal:
+                summary: Elbow-up, front solutions for (0, 20, 0) cm over a 16-step phi grid
+                x-file: api/examples/ik.json
+                value:
+                  robot: pi-5dof
+                  position: [0, 20, 0]
+                  elbow: up
+                  shoulder: front
+                  phi_grid: 16
+      responses:
+        '200':
+          description: The solutions within the joint limits.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/IkResponse'}
+              examples:
+                paperGoal:
+                  x-file: api/examples/response-ik.json
+                  value:
+                    solutions:
+                    - joints: [1.570796, 0.635503, -1.032793, -2.744303, 0.0]
+                      phi: -3.141593
+                      elbow: up
+                      shoulder: front
+                    - joints: [1.570796, 0.965907, -1.662437, -2.052364, 0.0]
+                      phi: -2.748894
+                      elbow: up
+                      shoulder: front
+                    - joints: [1.570796, 1.018005, -2.055163, -1.319037, 0.0]
+                      phi: -2.356194
+                      elbow: up
+                      shoulder: front
+                    - joints: [1.570796, 0.708874, -2.156786, -0.515583, 0.0]
+                      phi: -1.963495
+                      elbow: up
+                      shoulder: front
+                    - joints: [1.570796, 0.225845, -1.918076, 0.121435, 0.0]
+                      phi: -1.570796
+                      elbow: up
+                      shoulder: front
+        '400': {$ref: '#/components/responses/MalformedJson'}
+        '413': {$ref: '#/components/responses/BodyTooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/ValidationFailed'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+        '500': {$ref: '#/components/responses/Internal'}
+
+  /healthz:
+    get:
+      tags: [operations]
+      operationId: healthz
+      summary: Liveness.
+      responses:
+        '200':
+          description: The process serves requests.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Health'}
+              examples:
+                ok:
+                  x-file: api/examples/response-healthz.json
+                  value:
+                    {status: ok}
+
+  /readyz:
+    get:
+      tags: [operations]
+      operationId: readyz
+      summary: Readiness.
+      responses:
+        '200':
+          description: Ready to take traffic.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Readiness'}
+              examples:
+                ready:
+                  x-file: api/examples/response-readyz.json
+                  value:
+                    {status: ready, scenes_ready: 3, builds_running: 1}
+        '503':
+          description: 'Starting up or shutting down (`status: not_ready`).'
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Readiness'}
+              example: {status: not_ready, scenes_ready: 0, builds_running: 0}
+
+  /metrics:
+    get:
+      tags: [operations]
+      operationId: metrics
+      summary: Prometheus metrics.
+      description: |
+        Request counts and latencies labelled by route pattern (never raw URIs), and domain
+        counters: builds and their stage times, cache hits, misses and evictions, plans by
+        status and method, collision checks.
+      responses:
+        '200':
+          description: Prometheus text exposition format.
+          content:
+            text/plain:
+              schema: {type: string}
+              example: |
+                # TYPE armplan_http_requests_total counter
+                armplan_http_requests_total{route="/v1/plan",method="POST",status="200"} 1027
+                # TYPE armplan_scene_cache_total counter
+                armplan_scene_cache_total{outcome="hit"} 1019
+
+components:
+  parameters:
+    SceneId:
+      name: scene_id
+      in: path
+      required: true
+      description: The scene's canonical hash, as returned by `POST /v1/scenes` or a plan answer.
+      schema: {$ref: '#/components/schemas/SceneId'}
+
+  headers:
+    Retry-After:
+      description: Seconds to wait before retrying (also in the body as `retry_after_s`).
+      required: true
+      schema: {type: integer, minimum: 0}
+
+  responses:
+    MalformedJson:
+      description: The body is not well-formed JSON (`malformed_json`).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          example:
+            type: urn:armplan:problem:malformed_json
+            title: Malformed JSON
+            status: 400
+            detail: 'expected `,` or `}` at line 3 column 5'
+            code: malformed_json
+    UnknownScene:
+      description: No scene with this `scene_id` is known (`unknown_scene`).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          example:
+            type: urn:armplan:problem:unknown_scene
+            title: Unknown scene
+            status: 404
+            detail: no scene 9f1c2e7a4b3d5e6f is known; post it to /v1/scenes or send it inline
+            code: unknown_scene
+            field: scene_id
+    BodyTooLarge:
+      description: The body exceeds the size limit (`body_too_large`).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          example:
+            type: urn:armplan:problem:body_too_large
+            title: Body too large
+            status: 413
+            detail: the body exceeds 4194304 bytes
+            code: body_too_large
+    UnsupportedMediaType:
+      description: The `Content-Type` is not `application/json` (`unsupported_media_type`).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          example:
+            type: urn:armplan:problem:unsupported_media_type
+            title: Unsupported media type
+            status: 415
+            detail: 'expected Content-Type: application/json'
+            code: unsupported_media_type
+    ValidationFailed:
+      description: |
+        The body is JSON but cannot be answered: wrong shape (`invalid_request`: unknown,
+        missing or mistyped field, both or neither of `scene_id` and `scene`), invalid scene
+        (`invalid_scene`, `invalid_robot`, `invalid_obstacle`, `invalid_params`), invalid
+        joint vector or position (`invalid_joints`, `invalid_position`), start or goal in
+        collision, out of limits or unreachable (`start_invalid`, `goal_invalid`,
+        `unreachable`), a scene whose build failed (`scene_failed`), or a bound of this
+        service exceeded (`limit_exceeded`).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          examples:
+            invalidObstacle:
+              x-file: api/examples/response-problem.json
+              value:
+                {type: 'urn:armplan:problem:invalid_obstacle', title: Invalid obstacle, status: 422, detail: 'size[1]
+                    must be positive, got -13', code: invalid_obstacle, field: 'scene.obstacles[0].size[1]'}
+            startInvalid:
+              value:
+                type: urn:armplan:problem:start_invalid
+                title: Start configuration invalid
+                status: 422
+                detail: the start configuration collides with obstacle 0 (box)
+                code: start_invalid
+                field: start
+            unknownField:
+              value:
+                type: urn:armplan:problem:invalid_request
+                title: Invalid request
+                status: 422
+                detail: 'unknown field `smaples`, expected one of `samples`, `seed`, `margin`, `sheets`, `phi_grid`, `max_edge_step`, `engine`'
+                code: invalid_request
+                field: scene.roadmap
+    Unavailable:
+      description: |
+        Overloaded (`overloaded`), or the scene's build did not finish within `wait_ms`
+        (`build_timeout`; the build goes on). Retry after `Retry-After` seconds.
+      headers:
+        Retry-After: {$ref: '#/components/headers/Retry-After'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          examples:
+            buildTimeout:
+              x-file: api/examples/response-problem-build-timeout.json
+              value:
+                {type: 'urn:armplan:problem:build_timeout', title: Build timeout, status: 503, detail: the scene is still
+                    building after 30000 ms; the build goes on, code: build_timeout, retry_after_s: 2}
+            overloaded:
+              value:
+                type: urn:armplan:problem:overloaded
+                title: Overloaded
+                status: 503
+                detail: too many roadmap builds in progress
+                code: overloaded
+                retry_after_s: 1
+    Internal:
+      description: A fault of the service (`internal`); the cause is logged, not sent.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          example:
+            type: urn:armplan:problem:internal
+            title: Internal error
+            status: 500
+            detail: an internal error occurred
+            code: internal
+    NotFound:
+      description: No such route (`not_found`).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    MethodNotAllowed:
+      description: The route does not accept this method (`method_not_allowed`).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+
+  schemas:
+    # ---- shared ----
+    Point:
+      description: A point or vector `[x, y, z]` in the robot's unit.
+      type: array
+      items: {type: number}
+      minItems: 3
+      maxItems: 3
+    Quaternion:
+      description: A unit quaternion `[w, x, y, z]` (normalised by the service; a norm far from 1 is rejected).
+      type: array
+      items: {type: number}
+      minItems: 4
+      maxItems: 4
+    JointVector:
+      description: One value per joint, base to tip (radians).
+      type: array
+      items: {type: number}
+    SceneId:
+      description: A scene's canonical hash (opaque to clients).
+      type: string
+      minLength: 1
+
+    # ---- scene ----
+    Scene:
+      description: A robot, its obstacles and the roadmap parameters.
+      type: object
+      additionalProperties: false
+      required: [robot]
+      properties:
+        robot: {$ref: '#/components/schemas/Robot'}
+        obstacles:
+          description: Obstacles in the world frame. Default none.
+          type: array
+          items: {$ref: '#/components/schemas/Obstacle'}
+          default: []
+        roadmap: {$ref: '#/components/schemas/RoadmapParams'}
+    Robot:
+      description: A preset name or a Denavit-Hartenberg table.
+      oneOf:
+        - $ref: '#/components/schemas/RobotPreset'
+        - $ref: '#/components/schemas/DhRobot'
+    RobotPreset:
+      description: |
+        A built-in robot. `pi-5dof`: the paper's arm (modified DH, cm, link radius 1.0 cm,
+        limits t1 [-pi,pi], t2 [0,pi], t3 [-pi,pi], t4 [-3pi/2,pi/2], t5 [-pi,pi]). An
+        unknown name is rejected with `invalid_robot`.
+      type: string
+      minLength: 1
+      examples: [pi-5dof]
+    DhRobot:
+      description: A serial chain of revolute joints given by its DH table.
+      type: object
+      additionalProperties: false
+      required: [convention, joints, link_radius]
+      properties:
+        convention: {$ref: '#/components/schemas/Convention'}
+        joints:
+          description: One row per joint, base to tip.
+          type: array
+          items: {$ref: '#/components/schemas/DhJoint'}
+          minItems: 1
+          maxItems: 12
+        link_radius: {$ref: '#/components/schemas/LinkRadius'}
+    Convention:
+      description: |
+        `modified` (Craig): `T_i = Rx(alpha) Dx(a) Rz(theta) Dz(d)`, rows
+        `(alpha_{i-1}, a_{i-1}, d_i, theta_i)`; `standard`: `T_i = Rz(theta) Dz(d) Dx(a) Rx(alpha)`.
+      type: string
+      enum: [modified, standard]
+    DhJoint:
+      description: One revolute joint; the DH angle is `theta = q + theta_offset` for joint value `q` in `[min, max]`.
+      type: object
+      additionalProperties: false
+      required: [alpha, a, d, min, max]
+      properties:
+        alpha: {type: number, description: 'Link twist (radians).'}
+        a: {type: number, description: 'Link length (robot units).'}
+        d: {type: number, description: 'Link offset (robot units).'}
+        theta_offset: {type: number, default: 0, description: 'Added to the joint value to give the DH angle (radians).'}
+        min: {type: number, description: 'Lower joint limit (radians), at most `max`.'}
+        max: {type: number, description: 'Upper joint limit (radians).'}
+    LinkRadius:
+      description: |
+        Collision radius of the links (robot units): one number for all, or one per link
+        (link `i` runs from frame `i` to frame `i + 1`, frame 0 being the world origin, so
+        one radius per joint).
+      oneOf:
+        - {type: number, minimum: 0}
+        - type: array
+          items: {type: number, minimum: 0}
+          minItems: 1
+    Obstacle:
+      description: An obstacle, tagged by `type`. Coordinates in the robot's unit, world frame.
+      oneOf:
+        - $ref: '#/components/schemas/BoxObstacle'
+        - $ref: '#/components/schemas/SphereObstacle'
+        - $ref: '#/components/schemas/CylinderObstacle'
+        - $ref: '#/components/schemas/CapsuleObstacle'
+        - $ref: '#/components/schemas/ConvexObstacle'
+        - $ref: '#/components/schemas/MeshObstacle'
+        - $ref: '#/components/schemas/HalfSpaceObstacle'
+      discriminator:
+        propertyName: type
+        mapping:
+          box: '#/components/schemas/BoxObstacle'
+          sphere: '#/components/schemas/SphereObstacle'
+          cylinder: '#/components/schemas/CylinderObstacle'
+          capsule: '#/components/schemas/CapsuleObstacle'
+          convex: '#/components/schemas/ConvexObstacle'
+          mesh: '#/components/schemas/MeshObstacle'
+          halfspace: '#/components/schemas/HalfSpaceObstacle'
+    BoxObstacle:
+      description: A box with full side lengths `size` about `center`.
+      type: object
+      additionalProperties: false
+      required: [type, center, size]
+      properties:
+        type: {const: box}
+        center: {$ref: '#/components/schemas/Point'}
+        size:
+          description: Full side lengths along the box's local axes (not half-extents), each > 0.
+          $ref: '#/components/schemas/Point'
+        rotation:
+          description: Orientation about the centre. Default identity `[1, 0, 0, 0]`.
+          $ref: '#/components/schemas/Quaternion'
+    SphereObstacle:
+      description: A ball.
+      type: object
+      additionalProperties: false
+      required: [type, center, radius]
+      properties:
+        type: {const: sphere}
+        center: {$ref: '#/components/schemas/Point'}
+        radius: {type: number, exclusiveMinimum: 0}
+    CylinderObstacle:
+      description: A solid cylinder whose axis is its local z axis, `height` long, centred on `center`.
+      type: object
+      additionalProperties: false
+      required: [type, center, radius, height]
+      properties:
+        type: {const: cylinder}
+        center: {$ref: '#/components/schemas/Point'}
+        radius: {type: number, exclusiveMinimum: 0}
+        height: {type: number, exclusiveMinimum: 0, description: 'Full height along the local z axis.'}
+        rotation:
+          description: Orientation about the centre. Default identity (axis along world z).
+          $ref: '#/components/schemas/Quaternion'
+    CapsuleObstacle:
+      description: The segment `a`-`b` swept by a ball of `radius`.
+      type: object
+      additionalProperties: false
+      required: [type, a, b, radius]
+      properties:
+        type: {const: capsule}
+        a: {$ref: '#/components/schemas/Point'}
+        b: {$ref: '#/components/schemas/Point'}
+        radius: {type: number, exclusiveMinimum: 0}
+    ConvexObstacle:
+      description: The convex hull of `points` (at least 4, not all coplanar).
+      type: object
+      additionalProperties: false
+      required: [type, points]
+      properties:
+        type: {const: convex}
+        points:
+          type: array
+          items: {$ref: '#/components/schemas/Point'}
+          minItems: 4
+    MeshObstacle:
+      description: A triangle mesh, treated as a surface (use `convex` or boxes for solids).
+      type: object
+      additionalProperties: false
+      required: [type, vertices, triangles]
+      properties:
+        type: {const: mesh}
+        vertices:
+          type: array
+          items: {$ref: '#/components/schemas/Point'}
+          minItems: 3
+        triangles:
+          description: Zero-based indices into `vertices`, three distinct ones per triangle.
+          type: array
+          minItems: 1
+          items:
+            type: array
+            items: {type: integer, minimum: 0, maximum: 4294967295}
+            minItems: 3
+            maxItems: 3
+    HalfSpaceObstacle:
+      description: |
+        The solid half-space of points `p` with `normal . p <= offset` (`normal` normalised
+        first); e.g. `normal [0, 0, 1]`, `offset -0.1` fills everything below `z = -0.1`.
+      type: object
+      additionalProperties: false
+      required: [type, normal, offset]
+      properties:
+        type: {const: halfspace}
+        normal:
+          description: Outward normal, non-zero (need not be unit length).
+          $ref: '#/components/schemas/Point'
+        offset: {type: number, description: 'Offset along the unit normal (robot units).'}
+    RoadmapParams:
+      description: Roadmap parameters; each optional with the stated default.
+      type: object
+      additionalProperties: false
+      properties:
+        samples:
+          description: Collision-free Monte-Carlo samples (end-effector points) to draw.
+          type: integer
+          minimum: 1
+          maximum: 30000
+          default: 2000
+        seed:
+          description: Sampler seed; the same scene and seed give the same roadmap, byte for byte.
+          type: integer
+          minimum: 0
+          maximum: 18446744073709551615
+          default: 1
+        margin:
+          description: Safety margin added to every link radius (robot units).
+          type: number
+          minimum: 0
+          default: 0
+        sheets:
+          description: Configurations per point (IK sheets; two are elbow up and elbow down).
+          type: integer
+          minimum: 1
+          maximum: 4
+          default: 2
+        phi_grid:
+          description: Approach angles tried per point and branch by the analytic IK (grid over [-pi, pi)).
+          type: integer
+          minimum: 1
+          default: 32
+        max_edge_step:
+          description: Largest per-joint difference of a kept roadmap edge (radians).
+          type: number
+          exclusiveMinimum: 0
+          default: 1.0
+        engine: {$ref: '#/components/schemas/Engine'}
+    Engine:
+      description: |
+        All-pairs shortest-path engine: `auto` (by graph size and density), `floyd_warshall`
+        (blocked, parallel; the paper's), or `dijkstra` (from every source). Default `auto`.
+      type: string
+      enum: [auto, floyd_warshall, dijkstra]
+      default: auto
+    SceneStatus:
+      description: A scene's build status; `stats` when `ready`, `error` when `failed`.
+      type: object
+      required: [scene_id, status]
+      properties:
+        scene_id: {$ref: '#/components/schemas/SceneId'}
+        status: {$ref: '#/components/schemas/BuildState'}
+        stats: {$ref: '#/components/schemas/SceneStats'}
+        error:
+          description: Why the build failed (code `scene_failed`).
+          $ref: '#/components/schemas/Problem'
+    BuildState:
+      type: string
+      enum: [building, ready, failed]
+    SceneStats:
+      description: Statistics of a prepared roadmap.
+      type: object
+      required: [points, nodes, candidate_edges, kept_edges, self_motion_edges, components, largest_component, table_bytes, engine, timing_ms]
+      properties:
+        points: {type: integer, minimum: 0, description: 'Collision-free samples (end-effector points).'}
+        nodes: {type: integer, minimum: 0, description: 'Graph nodes, (point, sheet) pairs.'}
+        candidate_edges: {type: integer, minimum: 0, description: 'Delaunay candidate edges.'}
+        kept_edges: {type: integer, minimum: 0, description: 'Candidate edges whose motion is valid.'}
+        self_motion_edges: {type: integer, minimum: 0, description: 'Edges joining two configurations of one point.'}
+        components: {type: integer, minimum: 0, description: 'Connected components.'}
+        largest_component: {type: integer, minimum: 0, description: 'Nodes in the largest component.'}
+        table_bytes: {type: integer, minimum: 0, description: 'Bytes of the all-pairs tables.'}
+        engine: {type: string, description: 'The engine that ran: `floyd_warshall` or `dijkstra`.'}
+        timing_ms: {$ref: '#/components/schemas/BuildTiming'}
+    BuildTiming:
+      description: Build time per stage (milliseconds); `total` is the whole build.
+      type: object
+      required: [sampling, delaunay, continuation, edges, tables, total]
+      properties:
+        sampling: {type: number, minimum: 0}
+        delaunay: {type: number, minimum: 0}
+        continuation: {type: number, minimum: 0}
+        edges: {type: number, minimum: 0}
+        tables: {type: number, minimum: 0}
+        total: {type: number, minimum: 0}
+    RoadmapExport:
+      description: A prepared roadmap, or its first `limit` points, for a viewer.
+      type: object
+      required: [scene_id, points, nodes, edges, truncated, totals]
+      properties:
+        scene_id: {$ref: '#/components/schemas/SceneId'}
+        points:
+          description: End-effector points (robot units); a point's index is its id.
+          type: array
+          items: {$ref: '#/components/schemas/Point'}
+        nodes:
+          description: Graph nodes; edges index this list.
+          type: array
+          items: {$ref: '#/components/schemas/RoadmapNode'}
+        edges:
+          description: Kept edges as pairs of indices into `nodes`, smaller first, sorted.
+          type: array
+          items:
+            type: array
+            items: {type: integer, minimum: 0, maximum: 4294967295}
+            minItems: 2
+            maxItems: 2
+        truncated: {type: boolean, description: 'Whether `limit` cut the roadmap short.'}
+        totals: {$ref: '#/components/schemas/RoadmapTotals'}
+    RoadmapNode:
+      type: object
+      required: [point, sheet, joints]
+      properties:
+        point: {type: integer, minimum: 0, maximum: 4294967295, description: 'Index into `points`.'}
+        sheet: {type: integer, minimum: 0, maximum: 4294967295, description: 'Sheet index.'}
+        joints: {$ref: '#/components/schemas/JointVector'}
+    RoadmapTotals:
+      description: Sizes of the whole roadmap.
+      type: object
+      required: [points, nodes, edges]
+      properties:
+        points: {type: integer, minimum: 0}
+        nodes: {type: integer, minimum: 0}
+        edges: {type: integer, minimum: 0}
+
+    # ---- planning ----
+    PlanRequest:
+      description: A query; exactly one of `scene_id` and `scene`.
+      type: object
+      additionalProperties: false
+      required: [start, goal]
+      properties:
+        scene_id: {$ref: '#/components/schemas/SceneId'}
+        scene: {$ref: '#/components/schemas/Scene'}
+        start: {$ref: '#/components/schemas/Endpoint'}
+        goal: {$ref: '#/components/schemas/Endpoint'}
+        options: {$ref: '#/components/schemas/PlanOptions'}
+      oneOf:
+        - required: [scene_id]
+        - required: [scene]
+    Endpoint:
+      description: A start or goal.
+      oneOf:
+        - $ref: '#/components/schemas/JointsEndpoint'
+        - $ref: '#/components/schemas/PositionEndpoint'
+    JointsEndpoint:
+      description: A configuration.
+      type: object
+      additionalProperties: false
+      required: [joints]
+      properties:
+        joints: {$ref: '#/components/schemas/JointVector'}
+    PositionEndpoint:
+      description: |
+        An end-effector point; the service picks the configuration (by IK, honouring the
+        hints given) that connects best to the roadmap.
+      type: object
+      additionalProperties: false
+      required: [position]
+      properties:
+        position: {$ref: '#/components/schemas/Point'}
+        phi: {type: number, description: 'Approach angle `t2 + t3 + t4` (radians; analytic IK arms only). Default: any.'}
+        elbow: {$ref: '#/components/schemas/Elbow'}
+        shoulder: {$ref: '#/components/schemas/Shoulder'}
+    PlanOptions:
+      description: Planning options; each optional with the stated default.
+      type: object
+      additionalProperties: false
+      properties:
+        wait_ms:
+          description: How long to wait for the scene's build (ms); past it `503` `build_timeout`.
+          type: integer
+          minimum: 0
+          default: 30000
+        optimize:
+          description: |
+            `true`: path point optimisation, refining and shortcutting, then whole-path
+            re-verification; `false`: the roadmap path as read from the tables.
+          type: boolean
+          default: true
+        timeout_ms:
+          description: Planning deadline once the roadmap is ready (ms); past it `no_path`.
+          type: integer
+          minimum: 0
+          default: 1000
+        step:
+          description: Refining step, the largest joint difference between adjacent waypoints (radians).
+          type: number
+          exclusiveMinimum: 0
+          default: 0.8
+        seed:
+          description: Seed of the shortcutting RNG.
+          type: integer
+          minimum: 0
+          maximum: 18446744073709551615
+          default: 1
+    PlanResponse:
+      description: The answer to a query; `path` when `status` is `found`.
+      type: object
+      required: [status, scene_id, cache, method, timing_us]
+      properties:
+        status: {$ref: '#/components/schemas/PlanStatus'}
+        scene_id: {$ref: '#/components/schemas/SceneId'}
+        cache: {$ref: '#/components/schemas/CacheOutcome'}
+        method: {$ref: '#/components/schemas/PlanMethod'}
+        path: {$ref: '#/components/schemas/PlannedPath'}
+        timing_us: {$ref: '#/components/schemas/PlanTiming'}
+        detail: {type: string, description: 'Why no path was found, or other remarks.'}
+    PlanStatus:
+      type: string
+      enum: [found, no_path]
+    CacheOutcome:
+      description: '`hit`: in memory; `built`: built for this request (or a concurrent one); `loaded`: read from the store.'
+      type: string
+      enum: [hit, built, loaded]
+    PlanMethod:
+      description: |
+        The planner that produced the answer (for `no_path`, the last one tried):
+        `roadmap` (tables), `roadmap_local` (tables plus a local planner connecting start or
+        goal), `direct` (the straight joint motion), `local` (a local planner alone).
+      type: string
+      enum: [roadmap, roadmap_local, direct, local]
+    PlannedPath:
+      description: Waypoints joined by straight joint-space motions, every one verified.
+      type: object
+      required: [waypoints, cartesian_length, joint_length, max_joint_step]
+      properties:
+        waypoints:
+          type: array
+          items: {$ref: '#/components/schemas/Waypoint'}
+          minItems: 2
+        cartesian_length: {type: number, minimum: 0, description: 'End-effector trace length (robot units).'}
+        joint_length: {type: number, minimum: 0, description: 'Sum of joint-space distances of the motions (radians).'}
+        max_joint_step: {type: number, minimum: 0, description: 'Largest single-joint difference between adjacent waypoints (radians).'}
+    Waypoint:
+      type: object
+      required: [joints, position]
+      properties:
+        joints: {$ref: '#/components/schemas/JointVector'}
+        position: {$ref: '#/components/schemas/Point'}
+    PlanTiming:
+      description: Time per planning stage (microseconds); a stage that did not run is 0.
+      type: object
+      required: [total, connect, table, optimize, refine, shortcut, verify]
+      properties:
+        total: {type: integer, minimum: 0, description: 'The whole request, waiting for the build excluded.'}
+        connect: {type: integer, minimum: 0}
+        table: {type: integer, minimum: 0}
+        optimize: {type: integer, minimum: 0}
+        refine: {type: integer, minimum: 0}
+        shortcut: {type: integer, minimum: 0}
+        verify: {type: integer, minimum: 0}
+    BatchRequest:
+      description: Many queries on one scene; exactly one of `scene_id` and `scene`.
+      type: object
+      additionalProperties: false
+      required: [queries]
+      properties:
+        scene_id: {$ref: '#/components/schemas/SceneId'}
+        scene: {$ref: '#/components/schemas/Scene'}
+        queries:
+          type: array
+          items: {$ref: '#/components/schemas/Query'}
+          minItems: 1
+        options: {$ref: '#/components/schemas/PlanOptions'}
+      oneOf:
+        - required: [scene_id]
+        - required: [scene]
+    Query:
+      type: object
+      additionalProperties: false
+      required: [start, goal]
+      properties:
+        start: {$ref: '#/components/schemas/Endpoint'}
+        goal: {$ref: '#/components/schemas/Endpoint'}
+    BatchResponse:
+      type: object
+      required: [scene_id, cache, results]
+      properties:
+        scene_id: {$ref: '#/components/schemas/SceneId'}
+        cache: {$ref: '#/components/schemas/CacheOutcome'}
+        results:
+          description: One item per query, in order.
+          type: array
+          items: {$ref: '#/components/schemas/BatchItem'}
+    BatchItem:
+      description: A query's result, or why it was rejected; told apart by `status`.
+      oneOf:
+        - $ref: '#/components/schemas/QueryResult'
+        - $ref: '#/components/schemas/InvalidQuery'
+    QueryResult:
+      description: A plan answer without the scene fields.
+      type: object
+      required: [status, method, timing_us]
+      properties:
+        status: {$ref: '#/components/schemas/PlanStatus'}
+        method: {$ref: '#/components/schemas/PlanMethod'}
+        path: {$ref: '#/components/schemas/PlannedPath'}
+        timing_us: {$ref: '#/components/schemas/PlanTiming'}
+        detail: {type: string}
+    InvalidQuery:
+      description: A query whose start or goal was rejected; `error.field` is a path into the batch request.
+      type: object
+      required: [status, error]
+      properties:
+        status: {const: invalid}
+        error: {$ref: '#/components/schemas/Problem'}
+
+    # ---- kinematics ----
+    Elbow:
+      description: 'Elbow branch (analytic IK): `up` (t3 <= 0) or `down`. Default: any.'
+      type: string
+      enum: [up, down]
+    Shoulder:
+      description: 'Shoulder branch (analytic IK): `front` (t1 = atan2(y, x)) or `back` (t1 + pi). Default: any.'
+      type: string
+      enum: [front, back]
+    FkRequest:
+      type: object
+      additionalProperties: false
+      required: [robot, joints]
+      properties:
+        robot: {$ref: '#/components/schemas/Robot'}
+        joints: {$ref: '#/components/schemas/JointVector'}
+    FkResponse:
+      type: object
+      required: [position, frames]
+      properties:
+        position:
+          description: The end-effector point, the origin of the last frame (robot units).
+          $ref: '#/components/schemas/Point'
+        frames:
+          description: '`dof + 1` frames in world coordinates: frame 0 is the base, frame k the pose after k link transforms.'
+          type: array
+          items: {$ref: '#/components/schemas/Frame'}
+    Frame:
+      type: object
+      required: [origin, rotation]
+      properties:
+        origin: {$ref: '#/components/schemas/Point'}
+        rotation: {$ref: '#/components/schemas/Quaternion'}
+    IkRequest:
+      type: object
+      additionalProperties: false
+      required: [robot, position]
+      properties:
+        robot: {$ref: '#/components/schemas/Robot'}
+        position: {$ref: '#/components/schemas/Point'}
+        phi: {type: number, description: 'Approach angle `t2 + t3 + t4` (radians; analytic solver only). Default: every value of the grid.'}
+        elbow: {$ref: '#/components/schemas/Elbow'}
+        shoulder: {$ref: '#/components/schemas/Shoulder'}
+        seed:
+          description: 'Initial joint vector for the numerical solver (arms without the analytic one). Default: chosen by the service.'
+          $ref: '#/components/schemas/JointVector'
+        phi_grid:
+          description: Number of `phi` values tried when `phi` is not given (analytic solver).
+          type: integer
+          minimum: 1
+          default: 32
+    IkResponse:
+      description: Solutions within the joint limits (by `phi`, then branch); empty when the point is unreachable.
+      type: object
+      required: [solutions]
+      properties:
+        solutions:
+          type: array
+          items: {$ref: '#/components/schemas/IkSolution'}
+    IkSolution:
+      type: object
+      required: [joints]
+      properties:
+        joints: {$ref: '#/components/schemas/JointVector'}
+        phi: {type: number, description: 'The approach angle used (analytic solutions only).'}
+        elbow: {$ref: '#/components/schemas/Elbow'}
+        shoulder: {$ref: '#/components/schemas/Shoulder'}
+
+    # ---- errors ----
+    Problem:
+      description: RFC 9457 problem details with a stable `code`.
+      type: object
+      required: [type, title, status, detail, code]
+      properties:
+        type: {type: string, format: uri, description: '`urn:armplan:problem:{code}`.'}
+        title: {type: string, description: 'Short summary of the problem type.'}
+        status: {type: integer, minimum: 100, maximum: 599, description: 'The HTTP status.'}
+        detail: {type: string, description: 'What went wrong in this request.'}
+        code: {$ref: '#/components/schemas/ProblemCode'}
+        field:
+          type: string
+          description: The field at fault, a path into the request body (e.g. `scene.obstacles[2].size[1]`).
+        retry_after_s:
+          type: integer
+          minimum: 0
+          description: Seconds to wait before retrying (`503`); equals the `Retry-After` header.
+    ProblemCode:
+      description: |
+        Stable codes and their statuses: 400 `malformed_json`; 404 `unknown_scene`,
+        `not_found`; 405 `method_not_allowed`; 413 `body_too_large`; 415
+        `unsupported_media_type`; 422 `invalid_request`, `invalid_scene`, `invalid_robot`,
+        `invalid_obstacle`, `invalid_params`, `invalid_joints`, `invalid_position`,
+        `start_invalid`, `goal_invalid`, `unreachable`, `scene_failed`, `limit_exceeded`;
+        500 `internal`; 503 `overloaded`, `build_timeout`.
+      type: string
+      enum:
+        - malformed_json
+        - invalid_request
+        - unsupported_media_type
+        - body_too_large
+        - invalid_scene
+        - invalid_robot
+        - invalid_obstacle
+        - invalid_params
+        - invalid_joints
+        - invalid_position
+        - start_invalid
+        - goal_invalid
+        - unreachable
+        - unknown_scene
+        - scene_failed
+        - limit_exceeded
+        - overloaded
+        - build_timeout
+        - not_found
+        - method_not_allowed
+        - internal
+
+    # ---- operations ----
+    Health:
+      type: object
+      required: [status]
+      properties:
+        status: {const: ok}
+    Readiness:
+      type: object
+      required: [status, scenes_ready, builds_running]
+      properties:
+        status: {type: string, enum: [ready, not_ready]}
+        scenes_ready: {type: integer, minimum: 0, description: 'Scenes prepared in memory.'}
+        builds_running: {type: integer, minimum: 0, description: 'Roadmap builds in progress.'}
