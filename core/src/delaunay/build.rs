@@ -8,12 +8,12 @@
 //! oriented when [`INF`] is replaced by any point strictly outside its hull face.
 //!
 //! Storage is flat: `tets[t].v` holds the vertices and `tets[t].n[i]` the tetrahedron across
-//! the face opposite slot `i`, together in one 32-byte record (one cache line). Vertices are
-//! numbered by insertion position and their coordinates copied in that order, so spatially
-//! close vertices (consecutive along the Hilbert curve) are close in memory too; the
-//! insertion position is also the vertex's symbolic-perturbation rank. Freed slots are
-//! recycled; scratch buffers live in the builder and are reused by every insertion, so the
-//! steady state allocates nothing.
+//! the face opposite slot `i`, together in one 32-byte aligned record (half a cache line,
+//! never split across two). Vertices are numbered by insertion position and their coordinates
+//! copied in that order, so spatially close vertices (consecutive along the Hilbert curve) are
+//! close in memory too; the insertion position is also the vertex's symbolic-perturbation
+//! rank. Freed slots are recycled; scratch buffers live in the builder and are reused by every
+//! insertion, so the steady state allocates nothing.
 
 use super::DelaunayError;
 use super::predicates::{collinear, in_sphere_sos, orient, orient4};

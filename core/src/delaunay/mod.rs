@@ -37,10 +37,17 @@
 //! tetrahedron `[a, b, c, d]` returned has `orient3d(a, b, c, d) > 0`, i.e. its signed volume
 //! `((b - a) x (c - a)) . (d - a) / 6` is **negative**; its volume is `orient3d / 6`.
 //!
-//! # Complexity
+//! # Complexity and speed
 //! O(n log n) expected time for well-distributed points (O(n^2) worst case, as for any 3-D
 //! Delaunay triangulation, whose size can be quadratic); about 6.7 n tetrahedra and O(n)
-//! memory for uniform points.
+//! memory (about 300 bytes per point while building) for uniform points. Single-threaded.
+//!
+//! Measured on the 2-core development machine (release build; see `core/benches/README.md`):
+//! uniform points take about 4-6 us each (10k in 0.04-0.05 s, 100k in 0.4-0.6 s). Exactly
+//! degenerate input hits the exact predicates' slower stages: an integer grid costs about
+//! 10 us per point. Input that is *nearly* cospherical in floating point everywhere (every
+//! point sampled on one sphere or cylinder surface) is the slow case, about 50-70 us per
+//! point, because almost every in-sphere test needs the fully exact evaluation.
 
 mod build;
 mod check;
