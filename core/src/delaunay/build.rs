@@ -166,6 +166,29 @@ impl Builder {
     pub(crate) fn run(input: &[[f64; 3]], order: &[u32]) -> Result<Built, DelaunayError> {
         let n = input.len();
         let pts: Vec<[f64; 3]> = order.iter().map(|&i| input[i as usize]).collect();
+        let (mut b, first) = Builder::new(pts)?;
+        // Per vertex id: the vertex id it duplicates (itself if distinct).
+        let mut rep: Vec<u32> = (0..n as u32).collect();
+        let mut duplicates = 0;
+        for i in 0..n as u32 {
+            if first.contains(&i) {
+                continue;
+            }
+            match b.locate(i) {
+                Located::Duplicate(v) => {
+                    rep[i as usize] = v;
+                    duplicates += 1;
+                }
+                Located::Conflict(t) => b.insert(i, t)?,
+            }
+        }
+        Ok(b.finish(order, &rep, duplicates))
+    }
+
+    /// A builder holding the first tetrahedron (returned) of `pts`, already in insertion
+    /// order.
+    fn new(pts: Vec<[f64; 3]>) -> Result<(Self, [u32; 4]), DelaunayError> {
+        let n = pts.len();
         let first = initial_simplex(&pts).ok_or(DelaunayError::Flat)?;
         let cap = 7 * n + 64;
         let mut b = Builder {
@@ -183,22 +206,7 @@ impl Builder {
             rng: 0x2545_F491,
         };
         b.start(first);
-        // Per vertex id: the vertex id it duplicates (itself if distinct).
-        let mut rep: Vec<u32> = (0..n as u32).collect();
-        let mut duplicates = 0;
-        for i in 0..n as u32 {
-            if first.contains(&i) {
-                continue;
-            }
-            match b.locate(i) {
-                Located::Duplicate(v) => {
-                    rep[i as usize] = v;
-                    duplicates += 1;
-                }
-                Located::Conflict(t) => b.insert(i, t)?,
-            }
-        }
-        Ok(b.finish(order, &rep, duplicates))
+        Ok((b, first))
     }
 
     /// The first tetrahedron (made positive) and its four ghosts.
@@ -531,4 +539,62 @@ fn initial_simplex(pts: &[[f64; 3]]) -> Option<[u32; 4]> {
     let c = ids.clone().find(|&i| !collinear(p(a), p(b), p(i)))?;
     let d = ids.find(|&i| orient(p(a), p(b), p(c), p(i)) != 0.0)?;
     Some([a, b, c, d])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// The brute-force fallback of the walk (only reached if a walk ran away) must agree
+    /// with the walk: the same duplicate, or some tetrahedron in conflict.
+    #[test]
+    fn brute_force_location_agrees_with_the_walk() {
+        let mut seed = 7;
+        // 300 lattice points inserted, then 200 queries: new points (inside and outside
+        // the hull, on hull planes) and copies of inserted ones.
+        let mut pts: Vec<[f64; 3]> = (0..300)
+            .map(|_| [0; 3].map(|_: i32| (lcg(&mut seed) * 6.0).floor()))
+            .collect();
+        let inserted = pts.len() as u32;
+        for k in 0..200 {
+            let q = if k % 4 == 0 {
+                pts[(lcg(&mut seed) * 300.0) as usize]
+            } else {
+                [0; 3].map(|_: i32| (lcg(&mut seed) * 9.0).floor() - 1.5)
+            };
+            pts.push(q);
+        }
+        let (mut b, first) = Builder::new(pts).unwrap();
+        for i in 0..inserted {
+            if !first.contains(&i)
+                && let Located::Conflict(t) = b.locate(i)
+            {
+                b.insert(i, t).unwrap();
+            }
+        }
+        let (mut dups, mut conflicts) = (0, 0);
+        for q in inserted..inserted + 200 {
+            let walked = b.locate(q);
+            let brute = b.locate_brute(q);
+            match (walked, brute) {
+                (Located::Duplicate(a), Located::Duplicate(c)) => {
+                    assert_eq!(a, c);
+                    dups += 1;
+                }
+                (Located::Conflict(a), Located::Conflict(c)) => {
+                    assert!(b.conflict(a, q) && b.conflict(c, q));
+                    conflicts += 1;
+                }
+                _ => panic!("walk and brute force disagree on point {q}"),
+            }
+        }
+        assert!(dups >= 50 && conflicts >= 50, "{dups} {conflicts}");
+    }
 }
