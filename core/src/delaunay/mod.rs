@@ -43,9 +43,9 @@
 //! memory (about 300 bytes per point while building) for uniform points. Single-threaded.
 //!
 //! Measured on the 2-core development machine (release build; see `core/benches/README.md`):
-//! uniform points take about 4-6 us each (10k in 0.04-0.05 s, 100k in 0.4-0.6 s). Exactly
-//! degenerate input hits the exact predicates' slower stages: an integer grid costs about
-//! 10 us per point. Input that is *nearly* cospherical in floating point everywhere (every
+//! uniform points take about 4-8 us each (10k in 0.04-0.08 s, 100k in 0.4-0.8 s, depending on
+//! the load from other processes). Exactly degenerate input hits the exact predicates' slower
+//! stages: an integer grid costs about 10-20 us per point. Input that is *nearly* cospherical in floating point everywhere (every
 //! point sampled on one sphere or cylinder surface) is the slow case, about 50-70 us per
 //! point, because almost every in-sphere test needs the fully exact evaluation.
 
