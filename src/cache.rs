@@ -1,0 +1,597 @@
+//! Prepared scenes in memory, keyed by `scene_id`, bounded in bytes, backed by the store.
+//!
+//! - **Read path.** A hit takes the map's read lock for one look-up, clones an
+//!   `Arc<Prepared>` (no table is copied) and bumps the entry's last-use tick (an atomic).
+//!   No lock is ever held across an `.await`.
+//! - **Single flight.** The first request for a scene that is not in memory inserts a
+//!   `Building` entry and spawns one preparation task; every concurrent request for the
+//!   same id subscribes to that task's result (a `watch` channel) and waits for it,
+//!   bounded by its own `wait`: past it the answer is `503 build_timeout` with
+//!   `Retry-After` and the build goes on.
+//! - **Preparation.** The task takes a slot of the build pool (bounded concurrency;
+//!   admission is refused with `503 overloaded` when the running and queued builds reach
+//!   `build_concurrency + build_queue`), then on a blocking thread tries the store and, on
+//!   a miss or a bad file, builds. A built roadmap is published first and written to the
+//!   store afterwards ([`Cache::flush`] waits for those writes).
+//! - **Failure.** A failed build is reported to every waiter (`422 scene_failed`) and
+//!   kept for `GET /v1/scenes/{id}`, but it does not poison the id: the next request for
+//!   the scene starts a new build. A cancelled (deleted) or panicked build leaves no trace.
+//! - **Budget.** Publishing a roadmap evicts least-recently-used ready scenes until the
+//!   prepared bytes fit the budget; the evicted ones stay in the store. (Scenes whose
+//!   tables alone exceed the budget are refused before any work, in `convert`.)
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, RwLock};
+use std::time::{Duration, Instant};
+
+use armplan_api::{self as wire, BuildState, CacheOutcome, ProblemCode, SceneStatus};
+use armplan_core::planner::{PrepareError, Prepared};
+use armplan_core::roadmap::BuildError;
+use armplan_core::termination::Termination;
+use tokio::sync::{Semaphore, watch};
+
+use crate::convert::{self, SceneInput};
+use crate::error::Error;
+use crate::metrics::{CacheEvent, Metrics};
+use crate::store::{self, Store};
+
+/// Failed builds remembered for status reports.
+const MAX_FAILED: usize = 1024;
+
+/// What a preparation produced: the prepared scene and where it came from.
+type Outcome = Result<(Arc<Prepared>, CacheOutcome), Error>;
+
+struct Ready {
+    prepared: Arc<Prepared>,
+    bytes: u64,
+    last_used: AtomicU64,
+}
+
+struct Flight {
+    result: watch::Sender<Option<Outcome>>,
+    cancel: Arc<AtomicBool>,
+}
+
+enum Entry {
+    Ready(Arc<Ready>),
+    Building(Arc<Flight>),
+    Failed { problem: wire::Problem, at: Instant },
+}
+
+#[derive(Default)]
+struct Inner {
+    entries: HashMap<String, Entry>,
+    bytes: u64,
+    ready: usize,
+}
+
+/// Sizes of the build pool.
+#[derive(Clone, Copy, Debug)]
+pub struct BuildLimits {
+    /// Builds running at once.
+    pub concurrency: usize,
+    /// Builds waiting for a slot.
+    pub queue: usize,
+    /// `Retry-After` of `503` answers (seconds).
+    pub retry_after_s: u64,
+}
+
+/// The cache (see the module documentation).
+pub struct Cache {
+    inner: RwLock<Inner>,
+    budget: u64,
+    store: Option<Arc<Store>>,
+    metrics: Arc<Metrics>,
+    limits: BuildLimits,
+    slots: Arc<Semaphore>,
+    tick: AtomicU64,
+    /// Preparations admitted and not finished (queued or running).
+    pending: AtomicUsize,
+    /// Preparations holding a build slot.
+    running: AtomicUsize,
+    /// Store writes in progress.
+    saving: AtomicUsize,
+}
+
+/// A scene's state in the cache or the store.
+pub enum Lookup {
+    /// Prepared (in memory, or in the store with these statistics).
+    Ready(wire::SceneStats),
+    /// Being prepared.
+    Building,
+    /// The last build failed.
+    Failed(wire::Problem),
+}
+
+impl Cache {
+    /// An empty cache of `budget` bytes over `store` (none: memory only).
+    pub fn new(
+        budget: u64,
+        store: Option<Arc<Store>>,
+        metrics: Arc<Metrics>,
+        limits: BuildLimits,
+    ) -> Arc<Self> {
+        Arc::new(Self {
+            inner: RwLock::default(),
+            budget,
+            store,
+            metrics,
+            slots: Arc::new(Semaphore::new(limits.concurrency.max(1))),
+            limits,
+            tick: AtomicU64::new(0),
+            pending: AtomicUsize::new(0),
+            running: AtomicUsize::new(0),
+            saving: AtomicUsize::new(0),
+        })
+    }
+
+    fn read(&self) -> std::sync::RwLockReadGuard<'_, Inner> {
+        self.inner.read().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn write(&self) -> std::sync::RwLockWriteGuard<'_, Inner> {
+        self.inner.write().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn touch(&self, r: &Ready) -> Arc<Prepared> {
+        r.last_used
+            .store(self.tick.fetch_add(1, Ordering::Relaxed), Ordering::Relaxed);
+        r.prepared.clone()
+    }
+
+    /// The prepared scene `id`, from memory, else from the store (loading, or rebuilding
+    /// a bad file), waiting at most `wait` for a preparation.
+    ///
+    /// # Errors
+    /// `404 unknown_scene` when neither memory nor the store knows `id`; otherwise as
+    /// [`Cache::get`].
+    pub async fn get_id(
+        self: &Arc<Self>,
+        id: &str,
+        wait: Duration,
+    ) -> Result<(Arc<Prepared>, CacheOutcome), Error> {
+        let waiting = {
+            let inner = self.read();
+            match inner.entries.get(id) {
+                Some(Entry::Ready(r)) => {
+                    self.metrics.cache(CacheEvent::Hit);
+                    return Ok((self.touch(r), CacheOutcome::Hit));
+                }
+                Some(Entry::Building(f)) => Some(f.result.subscribe()),
+                _ => None,
+            }
+        };
+        if let Some(rx) = waiting {
+            return self.wait(id, rx, wait).await;
+        }
+        let stored = self.stored(id).await?;
+        match stored {
+            Some(s) => self.get(s.input, wait).await,
+            None => {
+                self.metrics.cache(CacheEvent::Miss);
+                Err(Error::unknown_scene(id))
+            }
+        }
+    }
+
+    /// The store's scene `id` (read off the runtime).
+    async fn stored(&self, id: &str) -> Result<Option<store::StoredScene>, Error> {
+        let Some(store) = self.store.clone() else {
+            return Ok(None);
+        };
+        if !store::valid_id(id) {
+            return Ok(None);
+        }
+        let id = id.to_owned();
+        tokio::task::spawn_blocking(move || store.scene(&id))
+            .await
+            .map_err(Error::internal)
+    }
+
+    /// The prepared `input` scene: a hit, or a preparation (started by this call or
+    /// joined), waited for at most `wait`.
+    ///
+    /// # Errors
+    /// `503 overloaded` when the build pool is full, `503 build_timeout` past `wait`,
+    /// `422 scene_failed` when the build fails, `404 unknown_scene` when the scene was
+    /// deleted during its build.
+    pub async fn get(
+        self: &Arc<Self>,
+        input: SceneInput,
+        wait: Duration,
+    ) -> Result<(Arc<Prepared>, CacheOutcome), Error> {
+        let id = input.scene.hash().id();
+        {
+            let inner = self.read();
+            if let Some(Entry::Ready(r)) = inner.entries.get(&id) {
+                self.metrics.cache(CacheEvent::Hit);
+                return Ok((self.touch(r), CacheOutcome::Hit));
+            }
+        }
+        let rx = match self.start(&id, input)? {
+            Started::Ready(p) => return Ok((p, CacheOutcome::Hit)),
+            Started::Waiting(rx) => rx,
+        };
+        self.wait(&id, rx, wait).await
+    }
+
+    /// Starts preparing `input` unless it is ready or being prepared; never waits.
+    ///
+    /// # Errors
+    /// `503 overloaded` when the build pool is full.
+    pub fn ensure(self: &Arc<Self>, input: SceneInput) -> Result<Lookup, Error> {
+        let id = input.scene.hash().id();
+        match self.start(&id, input)? {
+            Started::Ready(p) => Ok(Lookup::Ready(convert::stats(p.roadmap().stats()))),
+            Started::Waiting(_) => Ok(Lookup::Building),
+        }
+    }
+
+    async fn wait(
+        &self,
+        id: &str,
+        mut rx: watch::Receiver<Option<Outcome>>,
+        wait: Duration,
+    ) -> Result<(Arc<Prepared>, CacheOutcome), Error> {
+        let done = tokio::time::timeout(wait, rx.wait_for(Option::is_some)).await;
+        match done {
+            Ok(Ok(outcome)) => outcome
+                .clone()
+                .unwrap_or_else(|| Err(Error::internal("empty build result"))),
+            Ok(Err(_)) => Err(Error::internal(format!(
+                "the preparation of {id} ended without a result"
+            ))),
+            Err(_) => Err(Error::Unavailable {
+                code: ProblemCode::BuildTimeout,
+                detail: format!(
+                    "scene {id} is still being prepared after {} ms; the build goes on",
+                    wait.as_millis()
+                ),
+                retry_after_s: self.limits.retry_after_s,
+            }),
+        }
+    }
+
+    fn start(self: &Arc<Self>, id: &str, input: SceneInput) -> Result<Started, Error> {
+        let flight = {
+            let mut inner = self.write();
+            match inner.entries.get(id) {
+                Some(Entry::Ready(r)) => {
+                    self.metrics.cache(CacheEvent::Hit);
+                    return Ok(Started::Ready(self.touch(r)));
+                }
+                Some(Entry::Building(f)) => return Ok(Started::Waiting(f.result.subscribe())),
+                _ => {}
+            }
+            self.metrics.cache(CacheEvent::Miss);
+            let capacity = self.limits.concurrency.max(1) + self.limits.queue;
+            if self.pending.load(Ordering::Relaxed) >= capacity {
+                return Err(Error::overloaded(
+                    format!("{capacity} scene builds are running or queued; retry later"),
+                    self.limits.retry_after_s,
+                ));
+            }
+            self.pending.fetch_add(1, Ordering::Relaxed);
+            let (tx, _) = watch::channel(None);
+            let flight = Arc::new(Flight {
+                result: tx,
+                cancel: Arc::new(AtomicBool::new(false)),
+            });
+            inner
+                .entries
+                .insert(id.to_owned(), Entry::Building(flight.clone()));
+            flight
+        };
+        let rx = flight.result.subscribe();
+        let cache = self.clone();
+        let id = id.to_owned();
+        tokio::spawn(async move { cache.prepare(id, input, flight).await });
+        Ok(Started::Waiting(rx))
+    }
+
+    /// The preparation task of one flight.
+    async fn prepare(self: Arc<Self>, id: String, input: SceneInput, flight: Arc<Flight>) {
+        let started = Instant::now();
+        let outcome = match self.slots.clone().acquire_owned().await {
+            Ok(slot) => {
+                self.running.fetch_add(1, Ordering::Relaxed);
+                let store = self.store.clone();
+                let scene = input.scene.clone();
+                let cancel = flight.cancel.clone();
+                let joined = tokio::task::spawn_blocking(move || {
+                    let _slot = slot;
+                    prepare_blocking(store.as_deref(), scene, cancel)
+                })
+                .await;
+                self.running.fetch_sub(1, Ordering::Relaxed);
+                joined.unwrap_or_else(|e| {
+                    Err(Failure::Internal(format!("the build task failed: {e}")))
+                })
+            }
+            Err(e) => Err(Failure::Internal(e.to_string())),
+        };
+        let elapsed = started.elapsed();
+        let result: Outcome = {
+            let mut inner = self.write();
+            let ours = matches!(inner.entries.get(&id),
+                Some(Entry::Building(f)) if Arc::ptr_eq(f, &flight));
+            match outcome {
+                Ok((prepared, how)) if ours => {
+                    let bytes = prepared.bytes() as u64;
+                    let prepared = Arc::new(prepared);
+                    inner.entries.insert(
+                        id.clone(),
+                        Entry::Ready(Arc::new(Ready {
+                            prepared: prepared.clone(),
+                            bytes,
+                            last_used: AtomicU64::new(self.tick.fetch_add(1, Ordering::Relaxed)),
+                        })),
+                    );
+                    inner.bytes += bytes;
+                    inner.ready += 1;
+                    self.evict(&mut inner, &id);
+                    self.metrics.cache_size(inner.bytes, inner.ready);
+                    Ok((prepared, how))
+                }
+                Ok(_) | Err(Failure::Cancelled) => {
+                    if ours {
+                        inner.entries.remove(&id);
+                    }
+                    Err(Error::field(
+                        ProblemCode::UnknownScene,
+                        "scene_id",
+                        format!("scene {id} was deleted while it was being prepared"),
+                    ))
+                }
+                Err(Failure::Build(detail)) => {
+                    let error = Error::client(ProblemCode::SceneFailed, detail);
+                    if ours {
+                        inner.entries.insert(
+                            id.clone(),
+                            Entry::Failed {
+                                problem: error.problem(),
+                                at: Instant::now(),
+                            },
+                        );
+                        forget_old_failures(&mut inner);
+                    }
+                    Err(error)
+                }
+                Err(Failure::Internal(cause)) => {
+                    if ours {
+                        inner.entries.remove(&id);
+                    }
+                    Err(Error::internal(cause))
+                }
+            }
+        };
+        // Counted as saving before it stops counting as pending, so `flush` sees no gap.
+        let to_save = match &result {
+            Ok((p, CacheOutcome::Built)) => self.store.clone().map(|s| (s, p.clone())),
+            _ => None,
+        };
+        if to_save.is_some() {
+            self.saving.fetch_add(1, Ordering::Relaxed);
+        }
+        self.pending.fetch_sub(1, Ordering::Relaxed);
+        let label = match &result {
+            Ok((_, CacheOutcome::Loaded)) => "loaded",
+            Ok(_) => "built",
+            Err(e) if e.code() == ProblemCode::SceneFailed => "failed",
+            Err(e) if e.code() == ProblemCode::UnknownScene => "cancelled",
+            Err(_) => "error",
+        };
+        self.metrics.build(label, elapsed);
+        match &result {
+            Ok((_, how)) => {
+                tracing::info!(scene_id = %id, source = ?how, ms = elapsed.as_millis() as u64, "scene prepared");
+            }
+            Err(e) => tracing::warn!(scene_id = %id, error = %e, "scene preparation failed"),
+        }
+        flight.result.send_replace(Some(result));
+        if let Some((store, prepared)) = to_save {
+            let canonical = input.canonical;
+            let joined = tokio::task::spawn_blocking(move || {
+                store.save(&canonical, prepared.scene(), prepared.roadmap());
+            })
+            .await;
+            if let Err(e) = joined {
+                tracing::error!(scene_id = %id, error = %e, "the store write failed");
+            }
+            self.saving.fetch_sub(1, Ordering::Relaxed);
+        }
+    }
+
+    fn evict(&self, inner: &mut Inner, keep: &str) {
+        while inner.bytes > self.budget {
+            let victim = inner
+                .entries
+                .iter()
+                .filter(|(k, _)| k.as_str() != keep)
+                .filter_map(|(k, e)| match e {
+                    Entry::Ready(r) => Some((r.last_used.load(Ordering::Relaxed), k.clone())),
+                    _ => None,
+                })
+                .min();
+            let Some((_, key)) = victim else { break };
+            if let Some(Entry::Ready(r)) = inner.entries.remove(&key) {
+                inner.bytes -= r.bytes;
+                inner.ready -= 1;
+                self.metrics.cache(CacheEvent::Eviction);
+                tracing::info!(scene_id = %key, bytes = r.bytes, "evicted from memory");
+            }
+        }
+    }
+
+    /// The state of scene `id`: memory first, then the store (without loading it).
+    pub async fn lookup(&self, id: &str) -> Result<Option<Lookup>, Error> {
+        {
+            let inner = self.read();
+            match inner.entries.get(id) {
+                Some(Entry::Ready(r)) => {
+                    return Ok(Some(Lookup::Ready(convert::stats(
+                        r.prepared.roadmap().stats(),
+                    ))));
+                }
+                Some(Entry::Building(_)) => return Ok(Some(Lookup::Building)),
+                Some(Entry::Failed { problem, .. }) => {
+                    return Ok(Some(Lookup::Failed(problem.clone())));
+                }
+                None => {}
+            }
+        }
+        Ok(self.stored(id).await?.map(|s| Lookup::Ready(s.stats)))
+    }
+
+    /// Evicts `id` from memory (cancelling a build in progress) and deletes it from the
+    /// store; whether it was known anywhere.
+    pub async fn remove(&self, id: &str) -> Result<bool, Error> {
+        let in_memory = {
+            let mut inner = self.write();
+            match inner.entries.remove(id) {
+                Some(Entry::Ready(r)) => {
+                    inner.bytes -= r.bytes;
+                    inner.ready -= 1;
+                    self.metrics.cache_size(inner.bytes, inner.ready);
+                    true
+                }
+                Some(Entry::Building(f)) => {
+                    f.cancel.store(true, Ordering::Relaxed);
+                    true
+                }
+                Some(Entry::Failed { .. }) => true,
+                None => false,
+            }
+        };
+        let in_store = match self.store.clone() {
+            Some(store) if store::valid_id(id) => {
+                let id = id.to_owned();
+                tokio::task::spawn_blocking(move || store.remove(&id))
+                    .await
+                    .map_err(Error::internal)?
+            }
+            _ => false,
+        };
+        Ok(in_memory || in_store)
+    }
+
+    /// Scenes prepared in memory.
+    pub fn ready_count(&self) -> usize {
+        self.read().ready
+    }
+
+    /// Preparations holding a build slot.
+    pub fn builds_running(&self) -> usize {
+        self.running.load(Ordering::Relaxed)
+    }
+
+    /// Bytes of prepared scenes in memory.
+    pub fn bytes(&self) -> u64 {
+        self.read().bytes
+    }
+
+    /// Cancels every build in progress (shutdown).
+    pub fn cancel_builds(&self) {
+        for e in self.read().entries.values() {
+            if let Entry::Building(f) = e {
+                f.cancel.store(true, Ordering::Relaxed);
+            }
+        }
+    }
+
+    /// Waits until no preparation is pending and no store write is in progress, or
+    /// `timeout` passes; whether it got there. (Polls every 10 ms: it serves shutdown and
+    /// tests, not the request path.)
+    pub async fn flush(&self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if self.pending.load(Ordering::Relaxed) == 0 && self.saving.load(Ordering::Relaxed) == 0
+            {
+                return true;
+            }
+            if Instant::now() >= deadline {
+                return false;
+            }
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+    }
+}
+
+enum Started {
+    Ready(Arc<Prepared>),
+    Waiting(watch::Receiver<Option<Outcome>>),
+}
+
+enum Failure {
+    Build(String),
+    Cancelled,
+    Internal(String),
+}
+
+fn forget_old_failures(inner: &mut Inner) {
+    let failed: Vec<(Instant, String)> = inner
+        .entries
+        .iter()
+        .filter_map(|(k, e)| match e {
+            Entry::Failed { at, .. } => Some((*at, k.clone())),
+            _ => None,
+        })
+        .collect();
+    if failed.len() > MAX_FAILED
+        && let Some((_, oldest)) = failed.into_iter().min()
+    {
+        inner.entries.remove(&oldest);
+    }
+}
+
+/// Store first, then build (blocking).
+fn prepare_blocking(
+    store: Option<&Store>,
+    scene: armplan_core::scene::Scene,
+    cancel: Arc<AtomicBool>,
+) -> Result<(Prepared, CacheOutcome), Failure> {
+    if let Some(store) = store
+        && let Some(roadmap) = store.load(&scene)
+    {
+        match Prepared::from_roadmap(scene.clone(), roadmap) {
+            Ok(p) => return Ok((p, CacheOutcome::Loaded)),
+            Err(e) => tracing::warn!(scene_id = %scene.hash().id(), error = %e,
+                "the stored roadmap does not fit its scene; rebuilding"),
+        }
+    }
+    let term = Termination::never().with_cancel(cancel.clone());
+    match Prepared::build(scene, &term) {
+        Ok(p) => Ok((p, CacheOutcome::Built)),
+        Err(_) if cancel.load(Ordering::Relaxed) => Err(Failure::Cancelled),
+        Err(PrepareError::Build(BuildError::Cancelled)) => Err(Failure::Cancelled),
+        Err(e @ PrepareError::Build(BuildError::Graph(_) | BuildError::Tables(_))) => {
+            Err(Failure::Internal(e.to_string()))
+        }
+        Err(e) => Err(Failure::Build(e.to_string())),
+    }
+}
+
+/// The wire status of `id` in `state`.
+pub fn status(id: &str, lookup: Lookup) -> SceneStatus {
+    match lookup {
+        Lookup::Ready(stats) => SceneStatus {
+            scene_id: id.to_owned(),
+            status: BuildState::Ready,
+            stats: Some(stats),
+            error: None,
+        },
+        Lookup::Building => SceneStatus {
+            scene_id: id.to_owned(),
+            status: BuildState::Building,
+            stats: None,
+            error: None,
+        },
+        Lookup::Failed(problem) => SceneStatus {
+            scene_id: id.to_owned(),
+            status: BuildState::Failed,
+            stats: None,
+            error: Some(problem),
+        },
+    }
+}

@@ -1,0 +1,189 @@
+//! Service configuration: the `armplan serve` flags (each also read from an `ARMPLAN_*`
+//! environment variable) and the request limits they set.
+//!
+//! [`Config::default`] is what `armplan serve` runs with when nothing is given, so tests and
+//! the binary share one set of defaults.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+/// One GiB.
+const GIB: u64 = 1 << 30;
+
+/// Bounds on what one request may ask for. Each exceeded bound is a `422 limit_exceeded`
+/// (or `413 body_too_large` for the body) naming the field at fault.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest request body (bytes).
+    pub body_bytes: usize,
+    /// Most `roadmap.samples` a scene may ask for.
+    pub samples: usize,
+    /// Most obstacles in a scene.
+    pub obstacles: usize,
+    /// Most triangles of a mesh obstacle, and most vertices of a mesh or points of a
+    /// convex obstacle.
+    pub mesh_triangles: usize,
+    /// Most queries in a batch.
+    pub batch: usize,
+    /// Largest `options.wait_ms` (and `wait_ms` query parameter).
+    pub wait_ms: u64,
+    /// Largest `options.timeout_ms`.
+    pub timeout_ms: u64,
+    /// Largest `limit` of a roadmap export (points).
+    pub export_points: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            body_bytes: 4 << 20,
+            samples: 10_000,
+            obstacles: 256,
+            mesh_triangles: 20_000,
+            batch: 256,
+            wait_ms: 120_000,
+            timeout_ms: 10_000,
+            export_points: 30_000,
+        }
+    }
+}
+
+/// Log line format.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum LogFormat {
+    /// Human-readable lines.
+    #[default]
+    Text,
+    /// One JSON object per line (for log shippers).
+    Json,
+}
+
+/// Everything the service needs to run.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// Where prepared roadmaps are stored; `None` keeps them in memory only.
+    pub data_dir: Option<PathBuf>,
+    /// Byte budget of the in-memory roadmap cache.
+    pub cache_bytes: u64,
+    /// Request bounds.
+    pub limits: Limits,
+    /// Roadmap builds (and store loads) running at once.
+    pub build_concurrency: usize,
+    /// Builds allowed to wait for a build slot; past it new builds get `503 overloaded`.
+    pub build_queue: usize,
+    /// Plan requests (single or batch) computing at once.
+    pub plan_concurrency: usize,
+    /// Plan requests allowed to wait for a slot; past it `503 overloaded`.
+    pub plan_queue: usize,
+    /// The `Retry-After` hint of `503` answers (seconds).
+    pub retry_after_s: u64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            data_dir: None,
+            cache_bytes: 4 * GIB,
+            limits: Limits::default(),
+            build_concurrency: 1,
+            build_queue: 16,
+            plan_concurrency: default_parallelism() * 2,
+            plan_queue: 256,
+            retry_after_s: 2,
+        }
+    }
+}
+
+fn default_parallelism() -> usize {
+    std::thread::available_parallelism().map_or(2, |n| n.get())
+}
+
+/// The flags of `armplan serve`. Every flag may also be given by its environment
+/// variable; a flag wins over the variable.
+#[derive(Args, Clone, Debug)]
+pub struct ServeArgs {
+    /// Address to listen on.
+    #[arg(long, env = "ARMPLAN_LISTEN", default_value = "127.0.0.1:8080")]
+    pub listen: SocketAddr,
+    /// Directory of the roadmap store (created if missing). An unwritable directory
+    /// degrades the service to memory-only, with a warning.
+    #[arg(long, env = "ARMPLAN_DATA_DIR", default_value = "./data")]
+    pub data_dir: PathBuf,
+    /// Keep prepared roadmaps in memory only (no store).
+    #[arg(long, env = "ARMPLAN_NO_STORE")]
+    pub no_store: bool,
+    /// Byte budget of the in-memory roadmap cache. The default, 4 GiB, holds about forty
+    /// paper-size roadmaps (2,000 samples: ~96 MB of tables each) and leaves most of a
+    /// 24 GiB machine to builds in flight (a build holds its tables before they are
+    /// cached) and to the page cache. A scene whose tables alone would exceed the budget
+    /// is refused before any work.
+    #[arg(long, env = "ARMPLAN_CACHE_BYTES", default_value_t = 4 * GIB)]
+    pub cache_bytes: u64,
+    /// Largest request body (bytes).
+    #[arg(long, env = "ARMPLAN_MAX_BODY_BYTES", default_value_t = Limits::default().body_bytes)]
+    pub max_body_bytes: usize,
+    /// Most roadmap samples per scene.
+    #[arg(long, env = "ARMPLAN_MAX_SAMPLES", default_value_t = Limits::default().samples)]
+    pub max_samples: usize,
+    /// Most obstacles per scene.
+    #[arg(long, env = "ARMPLAN_MAX_OBSTACLES", default_value_t = Limits::default().obstacles)]
+    pub max_obstacles: usize,
+    /// Most triangles (and vertices, or convex points) per mesh obstacle.
+    #[arg(long, env = "ARMPLAN_MAX_MESH_TRIANGLES", default_value_t = Limits::default().mesh_triangles)]
+    pub max_mesh_triangles: usize,
+    /// Most queries per batch.
+    #[arg(long, env = "ARMPLAN_MAX_BATCH", default_value_t = Limits::default().batch)]
+    pub max_batch: usize,
+    /// Largest `wait_ms` a request may ask for (milliseconds).
+    #[arg(long, env = "ARMPLAN_MAX_WAIT_MS", default_value_t = Limits::default().wait_ms)]
+    pub max_wait_ms: u64,
+    /// Largest planning `timeout_ms` a request may ask for (milliseconds).
+    #[arg(long, env = "ARMPLAN_MAX_TIMEOUT_MS", default_value_t = Limits::default().timeout_ms)]
+    pub max_timeout_ms: u64,
+    /// Largest roadmap export `limit` (points).
+    #[arg(long, env = "ARMPLAN_MAX_EXPORT_POINTS", default_value_t = Limits::default().export_points)]
+    pub max_export_points: usize,
+    /// Roadmap builds running at once (each build is itself parallel over all cores).
+    #[arg(long, env = "ARMPLAN_BUILD_CONCURRENCY", default_value_t = 1)]
+    pub build_concurrency: usize,
+    /// Builds that may wait for a build slot before new ones are refused (503).
+    #[arg(long, env = "ARMPLAN_BUILD_QUEUE", default_value_t = 16)]
+    pub build_queue: usize,
+    /// Plan requests computing at once (default: twice the cores).
+    #[arg(long, env = "ARMPLAN_PLAN_CONCURRENCY")]
+    pub plan_concurrency: Option<usize>,
+    /// Plan requests that may wait for a slot before new ones are refused (503).
+    #[arg(long, env = "ARMPLAN_PLAN_QUEUE", default_value_t = 256)]
+    pub plan_queue: usize,
+    /// Log line format.
+    #[arg(long, env = "ARMPLAN_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
+    pub log_format: LogFormat,
+}
+
+impl ServeArgs {
+    /// The service configuration these flags describe (zero concurrencies count as 1).
+    pub fn config(&self) -> Config {
+        let d = Config::default();
+        Config {
+            data_dir: (!self.no_store).then(|| self.data_dir.clone()),
+            cache_bytes: self.cache_bytes,
+            limits: Limits {
+                body_bytes: self.max_body_bytes,
+                samples: self.max_samples,
+                obstacles: self.max_obstacles,
+                mesh_triangles: self.max_mesh_triangles,
+                batch: self.max_batch,
+                wait_ms: self.max_wait_ms,
+                timeout_ms: self.max_timeout_ms,
+                export_points: self.max_export_points,
+            },
+            build_concurrency: self.build_concurrency.max(1),
+            build_queue: self.build_queue,
+            plan_concurrency: self.plan_concurrency.unwrap_or(d.plan_concurrency).max(1),
+            plan_queue: self.plan_queue,
+            retry_after_s: d.retry_after_s,
+        }
+    }
+}

@@ -1,0 +1,151 @@
+//! Request extractors whose rejections are our problem bodies.
+//!
+//! [`Json`] reads a JSON body the way every route wants it: `415 unsupported_media_type`
+//! unless the `Content-Type` is `application/json` (or another `+json` type), `413
+//! body_too_large` past the configured limit, `400 malformed_json` for a syntax error, and
+//! `422 invalid_request` with the path of the offending field (e.g.
+//! `scene.obstacles[0].size`) for JSON of the wrong shape.
+
+use armplan_api::ProblemCode;
+use axum::body::Bytes;
+use axum::extract::{FromRequest, Request};
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use crate::error::Error;
+
+/// A JSON body (extractor) or a JSON answer (response) with `Content-Type:
+/// application/json`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Json<T>(pub T);
+
+fn is_json(content_type: &str) -> bool {
+    let essence = content_type
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+impl<S, T> FromRequest<S> for Json<T>
+where
+    S: Send + Sync,
+    T: DeserializeOwned,
+{
+    type Rejection = Error;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
+        let json = req
+            .headers()
+            .get(header::CONTENT_TYPE)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(is_json);
+        if !json {
+            return Err(Error::client(
+                ProblemCode::UnsupportedMediaType,
+                "expected Content-Type: application/json",
+            ));
+        }
+        let bytes = Bytes::from_request(req, state).await.map_err(|rejection| {
+            if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE {
+                Error::client(
+                    ProblemCode::BodyTooLarge,
+                    "the body exceeds the service's size limit",
+                )
+            } else {
+                Error::client(
+                    ProblemCode::MalformedJson,
+                    format!("the body could not be read: {rejection}"),
+                )
+            }
+        })?;
+        parse(&bytes).map(Json)
+    }
+}
+
+/// Parses a JSON body into `T`, with our error codes (see the module documentation).
+///
+/// # Errors
+/// `malformed_json` for a syntax error (or an empty body), `invalid_request` with the
+/// field's path for the wrong shape.
+pub fn parse<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, Error> {
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        match inner.classify() {
+            serde_json::error::Category::Syntax | serde_json::error::Category::Eof => {
+                Error::client(ProblemCode::MalformedJson, inner.to_string())
+            }
+            serde_json::error::Category::Data | serde_json::error::Category::Io => {
+                // serde_json's message ends with " at line L column C"; kept: it helps.
+                match (!path.is_empty() && path != ".").then_some(path) {
+                    Some(f) => Error::field(ProblemCode::InvalidRequest, f, inner.to_string()),
+                    None => Error::client(ProblemCode::InvalidRequest, inner.to_string()),
+                }
+            }
+        }
+    })?;
+    de.end()
+        .map_err(|e| Error::client(ProblemCode::MalformedJson, e.to_string()))?;
+    Ok(value)
+}
+
+impl<T: Serialize> IntoResponse for Json<T> {
+    fn into_response(self) -> Response {
+        match serde_json::to_vec(&self.0) {
+            Ok(body) => (
+                [(
+                    header::CONTENT_TYPE,
+                    axum::http::HeaderValue::from_static("application/json"),
+                )],
+                body,
+            )
+                .into_response(),
+            Err(e) => Error::internal(format!("serializing the answer: {e}")).into_response(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_content_types() {
+        assert!(is_json("application/json"));
+        assert!(is_json("Application/JSON; charset=utf-8"));
+        assert!(is_json("application/problem+json"));
+        assert!(!is_json("text/plain"));
+        assert!(!is_json("application/jsonx"));
+    }
+
+    #[test]
+    fn errors_name_their_code_and_field() {
+        #[derive(serde::Deserialize, Debug)]
+        #[allow(dead_code)]
+        struct T {
+            a: Vec<u32>,
+        }
+        let e = parse::<T>(b"{\"a\": [1, \"x\"]}").unwrap_err();
+        assert_eq!(e.code(), ProblemCode::InvalidRequest);
+        assert_eq!(e.problem().field.as_deref(), Some("a[1]"));
+        assert_eq!(
+            parse::<T>(b"{\"a\": [1,").unwrap_err().code(),
+            ProblemCode::MalformedJson
+        );
+        assert_eq!(
+            parse::<T>(b"{\"a\": []} x").unwrap_err().code(),
+            ProblemCode::MalformedJson
+        );
+        assert_eq!(
+            parse::<T>(b"").unwrap_err().code(),
+            ProblemCode::MalformedJson
+        );
+    }
+}

@@ -1,0 +1,144 @@
+//! `/v1/scenes`: prepare (`POST`), inspect (`GET`), evict (`DELETE`) and export
+//! (`GET .../roadmap`) roadmaps.
+
+use std::time::Duration;
+
+use armplan_api::{ProblemCode, Scene, SceneStatus};
+use axum::extract::rejection::{PathRejection, QueryRejection};
+use axum::extract::{Path, Query, State};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+
+use crate::AppState;
+use crate::cache::{self, Lookup};
+use crate::convert;
+use crate::error::{Error, Result};
+use crate::extract::Json;
+
+/// Default `limit` of a roadmap export (points).
+const DEFAULT_EXPORT_POINTS: usize = 5_000;
+
+fn scene_id(path: std::result::Result<Path<String>, PathRejection>) -> Result<String> {
+    path.map(|Path(id)| id)
+        .map_err(|e| Error::field(ProblemCode::InvalidRequest, "scene_id", e.body_text()))
+}
+
+/// `POST /v1/scenes`: `200 ready` (in memory or in the store), or `202 building` (the
+/// build started now, or was running; a scene whose last build failed is built again).
+pub(super) async fn create(
+    State(state): State<AppState>,
+    Json(scene): Json<Scene>,
+) -> Result<Response> {
+    let input = convert::scene(
+        &scene,
+        "",
+        &state.config().limits,
+        state.config().cache_bytes,
+    )?;
+    let id = input.scene.hash().id();
+    let lookup = match state.cache().lookup(&id).await? {
+        Some(l @ (Lookup::Ready(_) | Lookup::Building)) => l,
+        Some(Lookup::Failed(_)) | None => state.cache().ensure(input)?,
+    };
+    let status = cache::status(&id, lookup);
+    let code = match status.status {
+        armplan_api::BuildState::Building => StatusCode::ACCEPTED,
+        _ => StatusCode::OK,
+    };
+    let mut response = (code, Json(status)).into_response();
+    if let Ok(v) = HeaderValue::from_str(&format!("/v1/scenes/{id}")) {
+        response.headers_mut().insert(header::LOCATION, v);
+    }
+    Ok(response)
+}
+
+/// `GET /v1/scenes/{scene_id}`.
+pub(super) async fn status(
+    State(state): State<AppState>,
+    path: std::result::Result<Path<String>, PathRejection>,
+) -> Result<Json<SceneStatus>> {
+    let id = scene_id(path)?;
+    match state.cache().lookup(&id).await? {
+        Some(l) => Ok(Json(cache::status(&id, l))),
+        None => Err(Error::unknown_scene(&id)),
+    }
+}
+
+/// `DELETE /v1/scenes/{scene_id}`: `204`, or `404` when nothing knew the scene.
+pub(super) async fn delete(
+    State(state): State<AppState>,
+    path: std::result::Result<Path<String>, PathRejection>,
+) -> Result<StatusCode> {
+    let id = scene_id(path)?;
+    if state.cache().remove(&id).await? {
+        Ok(StatusCode::NO_CONTENT)
+    } else {
+        Err(Error::unknown_scene(&id))
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ExportQuery {
+    limit: Option<usize>,
+    wait_ms: Option<u64>,
+}
+
+/// `GET /v1/scenes/{scene_id}/roadmap?limit=N&wait_ms=W`.
+pub(super) async fn roadmap(
+    State(state): State<AppState>,
+    path: std::result::Result<Path<String>, PathRejection>,
+    query: std::result::Result<Query<ExportQuery>, QueryRejection>,
+) -> Result<Response> {
+    let id = scene_id(path)?;
+    let Query(q) = query.map_err(|e| Error::client(ProblemCode::InvalidRequest, e.body_text()))?;
+    let limits = &state.config().limits;
+    let limit = q
+        .limit
+        .unwrap_or(DEFAULT_EXPORT_POINTS.min(limits.export_points));
+    if limit == 0 {
+        return Err(Error::field(
+            ProblemCode::InvalidParams,
+            "limit",
+            "limit must be at least 1",
+        ));
+    }
+    if limit > limits.export_points {
+        return Err(Error::limit(
+            "limit",
+            format!(
+                "limit {limit} exceeds this service's bound of {} points",
+                limits.export_points
+            ),
+        ));
+    }
+    let wait_ms = q.wait_ms.unwrap_or(0);
+    if wait_ms > limits.wait_ms {
+        return Err(Error::limit(
+            "wait_ms",
+            format!(
+                "wait_ms {wait_ms} exceeds this service's bound of {} ms",
+                limits.wait_ms
+            ),
+        ));
+    }
+    let (prepared, _) = state
+        .cache()
+        .get_id(&id, Duration::from_millis(wait_ms))
+        .await?;
+    // Thousands of points, nodes and edges: serialise off the runtime.
+    let body = state
+        .plans()
+        .run(move || serde_json::to_vec(&convert::roadmap_export(&id, prepared.roadmap(), limit)))
+        .await?
+        .map_err(Error::internal)?;
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        body,
+    )
+        .into_response())
+}
