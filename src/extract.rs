@@ -82,6 +82,14 @@ pub fn parse<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, Error> {
             serde_json::error::Category::Syntax | serde_json::error::Category::Eof => {
                 Error::client(ProblemCode::MalformedJson, inner.to_string())
             }
+            // A shape error may come before a syntax error further on (`{} trailing`):
+            // JSON that is not well-formed is malformed, whatever its shape.
+            _ if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_err() => Error::client(
+                ProblemCode::MalformedJson,
+                serde_json::from_slice::<serde::de::IgnoredAny>(bytes)
+                    .err()
+                    .map_or_else(|| inner.to_string(), |e| e.to_string()),
+            ),
             serde_json::error::Category::Data | serde_json::error::Category::Io => {
                 // serde_json's message ends with " at line L column C"; kept: it helps.
                 match (!path.is_empty() && path != ".").then_some(path) {

@@ -1,1 +1,11 @@
-//! t
+//! Black-box tests of the armplan service: requests through the router (`oneshot`, no
+//! socket) and a few over a real socket. Modules by theme.
+
+mod common;
+
+mod cache;
+mod contract;
+mod errors;
+mod hash;
+mod lifecycle;
+mod routes;

@@ -1,0 +1,230 @@
+//! The scene cache and the store: single-flight builds, failures that do not poison,
+//! eviction under a small budget, restart from the store, corrupt files rebuilt.
+
+use std::time::Duration;
+
+use armplan::config::Config;
+use serde_json::json;
+
+use crate::common::*;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn concurrent_first_requests_share_one_build() {
+    let (app, state) = service(config(None));
+    let scene = paper(400);
+    let body = plan_body(&scene, &paper_start(), &paper_goal());
+    let mut tasks = tokio::task::JoinSet::new();
+    for _ in 0..8 {
+        let (app, body) = (app.clone(), body.clone());
+        tasks.spawn(async move { call(&app, "POST", "/v1/plan", Some(&body)).await });
+    }
+    let mut ids = Vec::new();
+    while let Some(r) = tasks.join_next().await {
+        let r = r.unwrap();
+        assert_eq!(r.status, 200, "{:?}", r.body);
+        assert_eq!(r.body["status"], "found");
+        assert!(["built", "hit"].contains(&r.body["cache"].as_str().unwrap()));
+        check_path(&scene, &r.body["path"]);
+        ids.push(r.body["scene_id"].clone());
+    }
+    ids.dedup();
+    assert_eq!(ids.len(), 1);
+    assert_eq!(
+        state.builds_completed(),
+        1,
+        "exactly one build for eight requests"
+    );
+    let text = call(&app, "GET", "/metrics", None).await.body;
+    assert!(
+        text.as_str()
+            .unwrap()
+            .contains("armplan_builds_total{outcome=\"built\"} 1")
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_failed_build_is_reported_and_retried_later() {
+    let (app, state) = service(config(None));
+    // A floor above the base: every configuration collides, sampling finds nothing.
+    let scene = json!({"robot": "pi-5dof",
+        "obstacles": [{"type": "halfspace", "normal": [0, 0, 1], "offset": 5}],
+        "roadmap": {"samples": 8}});
+    let body = plan_body(&scene, &paper_start(), &paper_goal());
+    let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
+    assert_eq!(r.status, 422, "{:?}", r.body);
+    assert_eq!(r.code(), "scene_failed");
+    let id = {
+        let p = call(&app, "POST", "/v1/scenes", Some(&scene)).await;
+        p.body["scene_id"].as_str().unwrap().to_owned()
+    };
+    // The POST started a new attempt (a failure does not poison the id).
+    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    let status = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
+    assert_eq!(status.status, 200);
+    assert_eq!(status.body["status"], "failed");
+    assert_eq!(status.body["error"]["code"], "scene_failed");
+    let text = call(&app, "GET", "/metrics", None).await.body;
+    assert!(
+        text.as_str()
+            .unwrap()
+            .contains("armplan_builds_total{outcome=\"failed\"} 2")
+    );
+    // A good scene still builds.
+    let ok = call(
+        &app,
+        "POST",
+        "/v1/plan",
+        Some(&plan_body(&paper(SMALL), &paper_start(), &paper_goal())),
+    )
+    .await;
+    assert_eq!(ok.status, 200);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_least_recently_used_scene_is_evicted_under_a_small_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    // Room for one 300-sample roadmap (~2.2 MB of tables), not two.
+    let (app, state) = service(Config {
+        cache_bytes: 3_500_000,
+        ..config(Some(dir.path()))
+    });
+    let a = paper(SMALL);
+    let b = paper(SMALL + 1);
+    let plan = |s: &serde_json::Value| plan_body(s, &paper_start(), &paper_goal());
+    assert_eq!(
+        call(&app, "POST", "/v1/plan", Some(&plan(&a))).await.body["cache"],
+        "built"
+    );
+    assert_eq!(state.cache().ready_count(), 1);
+    assert_eq!(
+        call(&app, "POST", "/v1/plan", Some(&plan(&b))).await.body["cache"],
+        "built"
+    );
+    assert_eq!(state.cache().ready_count(), 1, "a was evicted");
+    assert!(state.cache().bytes() <= 3_500_000);
+    let text = call(&app, "GET", "/metrics", None).await.body;
+    assert!(
+        text.as_str()
+            .unwrap()
+            .contains("armplan_scene_cache_total{outcome=\"eviction\"} 1")
+    );
+    // b is a hit; a comes back from the store without a rebuild.
+    assert_eq!(
+        call(&app, "POST", "/v1/plan", Some(&plan(&b))).await.body["cache"],
+        "hit"
+    );
+    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    let r = call(&app, "POST", "/v1/plan", Some(&plan(&a))).await;
+    assert_eq!(r.body["cache"], "loaded");
+    check_path(&a, &r.body["path"]);
+    assert_eq!(state.builds_completed(), 2);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_restart_serves_known_scenes_from_the_store() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = paper(SMALL);
+    let id = {
+        let (app, state) = service(config(Some(dir.path())));
+        let r = call(
+            &app,
+            "POST",
+            "/v1/plan",
+            Some(&plan_body(&scene, &paper_start(), &paper_goal())),
+        )
+        .await;
+        assert_eq!(r.body["cache"], "built");
+        assert!(state.cache().flush(Duration::from_secs(30)).await);
+        r.body["scene_id"].as_str().unwrap().to_owned()
+    };
+    // A new service over the same directory.
+    let (app, state) = service(config(Some(dir.path())));
+    let status = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
+    assert_eq!(status.body["status"], "ready", "known from the store");
+    let by_id = json!({"scene_id": id, "start": paper_start(), "goal": paper_goal()});
+    let r = call(&app, "POST", "/v1/plan", Some(&by_id)).await;
+    assert_eq!(r.status, 200, "{:?}", r.body);
+    assert_eq!(r.body["cache"], "loaded");
+    check_path(&scene, &r.body["path"]);
+    assert_eq!(state.builds_completed(), 0, "no build ran");
+    let r = call(&app, "POST", "/v1/plan", Some(&by_id)).await;
+    assert_eq!(r.body["cache"], "hit");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn corrupt_or_foreign_store_files_are_rebuilt() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = paper(SMALL);
+    let other = paper(SMALL + 2);
+    let plan = |s: &serde_json::Value| plan_body(s, &paper_start(), &paper_goal());
+    let (id, other_id) = {
+        let (app, state) = service(config(Some(dir.path())));
+        let a = call(&app, "POST", "/v1/plan", Some(&plan(&scene))).await;
+        let b = call(&app, "POST", "/v1/plan", Some(&plan(&other))).await;
+        assert!(state.cache().flush(Duration::from_secs(30)).await);
+        (
+            a.body["scene_id"].as_str().unwrap().to_owned(),
+            b.body["scene_id"].as_str().unwrap().to_owned(),
+        )
+    };
+    let file = dir.path().join(format!("{id}.roadmap"));
+    // This scene's (sound) roadmap under the other scene's name: a foreign file.
+    std::fs::copy(&file, dir.path().join(format!("{other_id}.roadmap"))).unwrap();
+    let mut bytes = std::fs::read(&file).unwrap();
+    let middle = bytes.len() / 2;
+    bytes[middle] ^= 0xff;
+    std::fs::write(&file, &bytes).unwrap();
+
+    let (app, state) = service(config(Some(dir.path())));
+    let by_id = json!({"scene_id": id, "start": paper_start(), "goal": paper_goal()});
+    let r = call(&app, "POST", "/v1/plan", Some(&by_id)).await;
+    assert_eq!(r.status, 200, "{:?}", r.body);
+    assert_eq!(
+        r.body["cache"], "built",
+        "the corrupt file was skipped and rebuilt"
+    );
+    check_path(&scene, &r.body["path"]);
+    let r = call(&app, "POST", "/v1/plan", Some(&plan(&other))).await;
+    assert_eq!(
+        r.body["cache"], "built",
+        "the foreign file was skipped and rebuilt"
+    );
+    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    assert_eq!(state.builds_completed(), 2);
+    // The rebuild overwrote the bad files: a third service loads both.
+    let (app, state) = service(config(Some(dir.path())));
+    assert_eq!(
+        call(&app, "POST", "/v1/plan", Some(&by_id)).await.body["cache"],
+        "loaded"
+    );
+    assert_eq!(
+        call(&app, "POST", "/v1/plan", Some(&plan(&other)))
+            .await
+            .body["cache"],
+        "loaded"
+    );
+    assert_eq!(state.builds_completed(), 0);
+    // A garbage scene file is a miss (unknown by id), not a crash.
+    std::fs::write(dir.path().join(format!("{id}.scene.json")), b"{not json").unwrap();
+    let (app, _) = service(config(Some(dir.path())));
+    let r = call(&app, "POST", "/v1/plan", Some(&by_id)).await;
+    assert_eq!(r.status, 404);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_unwritable_data_dir_degrades_to_memory_only() {
+    let dir = tempfile::tempdir().unwrap();
+    // A file where the directory should be: the store cannot be created.
+    let blocked = dir.path().join("not-a-dir");
+    std::fs::write(&blocked, b"x").unwrap();
+    let (app, _) = service(config(Some(&blocked)));
+    let r = call(
+        &app,
+        "POST",
+        "/v1/plan",
+        Some(&plan_body(&paper(SMALL), &paper_start(), &paper_goal())),
+    )
+    .await;
+    assert_eq!(r.status, 200);
+    assert_eq!(r.body["cache"], "built");
+}

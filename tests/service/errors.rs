@@ -1,0 +1,351 @@
+//! Every error status of DESIGN 4, each with its stable code and field, as
+//! `application/problem+json`.
+
+use std::time::Duration;
+
+use armplan::config::{Config, Limits};
+use axum::body::Body;
+use axum::http::Request;
+use serde_json::json;
+
+use crate::common::*;
+
+fn is_problem(r: &Reply, status: u16, code: &str) {
+    assert_eq!(r.status, status, "{:?}", r.body);
+    assert_eq!(r.code(), code, "{:?}", r.body);
+    assert_eq!(r.headers["content-type"], "application/problem+json");
+    assert_eq!(r.body["status"], status);
+    assert_eq!(r.body["type"], format!("urn:armplan:problem:{code}"));
+    assert!(r.body["title"].is_string() && r.body["detail"].is_string());
+}
+
+#[tokio::test]
+async fn malformed_json_wrong_type_and_too_large() {
+    let (app, _) = service(Config {
+        limits: Limits {
+            body_bytes: 1024,
+            ..Limits::default()
+        },
+        ..config(None)
+    });
+    let raw = |ct: Option<&str>, body: Vec<u8>| {
+        let mut b = Request::builder().method("POST").uri("/v1/plan");
+        if let Some(ct) = ct {
+            b = b.header("content-type", ct);
+        }
+        b.body(Body::from(body)).unwrap()
+    };
+    let r = send(
+        &app,
+        raw(Some("application/json"), b"{\"scene_id\": ".to_vec()),
+    )
+    .await;
+    is_problem(&r, 400, "malformed_json");
+    let r = send(&app, raw(Some("application/json"), b"{} trailing".to_vec())).await;
+    is_problem(&r, 400, "malformed_json");
+    let r = send(&app, raw(Some("text/plain"), b"{}".to_vec())).await;
+    is_problem(&r, 415, "unsupported_media_type");
+    let r = send(&app, raw(None, b"{}".to_vec())).await;
+    is_problem(&r, 415, "unsupported_media_type");
+    let big = format!("{{\"scene_id\": \"{}\"}}", "a".repeat(4096));
+    let r = send(&app, raw(Some("application/json"), big.into_bytes())).await;
+    is_problem(&r, 413, "body_too_large");
+    // JSON of the wrong shape: 422 with the path.
+    let r = call(
+        &app,
+        "POST",
+        "/v1/plan",
+        Some(&json!({"scene_id": "x", "start": {"joints": [0]}, "goal": {"joints": "no"}})),
+    )
+    .await;
+    is_problem(&r, 422, "invalid_request");
+    assert_eq!(r.field(), "goal.joints");
+    let r = call(
+        &app,
+        "POST",
+        "/v1/fk",
+        Some(&json!({"robot": "pi-5dof", "joints": [0], "x": 1})),
+    )
+    .await;
+    is_problem(&r, 422, "invalid_request");
+}
+
+#[tokio::test]
+async fn unknown_routes_methods_and_scenes() {
+    let (app, _) = service(config(None));
+    is_problem(
+        &call(&app, "GET", "/v2/nothing", None).await,
+        404,
+        "not_found",
+    );
+    is_problem(
+        &call(&app, "PUT", "/v1/plan", None).await,
+        405,
+        "method_not_allowed",
+    );
+    let r = call(
+        &app,
+        "GET",
+        "/v1/scenes/0123456789abcdef0123456789abcdef",
+        None,
+    )
+    .await;
+    is_problem(&r, 404, "unknown_scene");
+    assert_eq!(r.field(), "scene_id");
+    let r = call(
+        &app,
+        "POST",
+        "/v1/plan",
+        Some(&json!({"scene_id": "../../etc", "start": paper_start(), "goal": paper_goal()})),
+    )
+    .await;
+    is_problem(&r, 404, "unknown_scene");
+    let r = call(&app, "GET", "/v1/scenes/abc/roadmap", None).await;
+    is_problem(&r, 404, "unknown_scene");
+}
+
+#[tokio::test]
+async fn invalid_scenes_name_the_field() {
+    let (app, _) = service(Config {
+        limits: Limits {
+            samples: 5_000,
+            obstacles: 2,
+            mesh_triangles: 3,
+            ..Limits::default()
+        },
+        ..config(None)
+    });
+    let cases = [
+        (json!({"robot": "ur10"}), "invalid_robot", "robot"),
+        (
+            json!({"robot": {"convention": "modified", "link_radius": 1.0, "joints": [
+                {"alpha": 0, "a": 0, "d": 1, "min": 1, "max": -1}]}}),
+            "invalid_robot",
+            "robot.joints[0].min",
+        ),
+        (
+            json!({"robot": {"convention": "standard", "link_radius": [1.0, 2.0], "joints": [
+                {"alpha": 0, "a": 0, "d": 1, "min": -1, "max": 1}]}}),
+            "invalid_robot",
+            "robot.link_radius",
+        ),
+        (
+            json!({"robot": "pi-5dof", "obstacles": [{"type": "sphere", "center": [0, 0, 30], "radius": 1},
+                {"type": "box", "center": [0, 0, 0], "size": [1, -13, 1]}]}),
+            "invalid_obstacle",
+            "obstacles[1].size[1]",
+        ),
+        (
+            json!({"robot": "pi-5dof", "obstacles": [{"type": "box", "center": [0, 0, 0], "size": [1, 1, 1],
+                "rotation": [2, 0, 0, 0]}]}),
+            "invalid_obstacle",
+            "obstacles[0].rotation",
+        ),
+        (
+            json!({"robot": "pi-5dof", "obstacles": [{"type": "mesh", "vertices": [[0,0,0],[1,0,0],[0,1,0]],
+                "triangles": [[0, 1, 5]]}]}),
+            "invalid_obstacle",
+            "obstacles[0].triangles[0][2]",
+        ),
+        (
+            json!({"robot": "pi-5dof", "roadmap": {"sheets": 9}}),
+            "invalid_params",
+            "roadmap.sheets",
+        ),
+        (
+            json!({"robot": "pi-5dof", "roadmap": {"samples": 6000}}),
+            "limit_exceeded",
+            "roadmap.samples",
+        ),
+        (
+            json!({"robot": "pi-5dof", "obstacles": [
+                {"type": "sphere", "center": [0, 0, 30], "radius": 1},
+                {"type": "sphere", "center": [0, 0, 40], "radius": 1},
+                {"type": "sphere", "center": [0, 0, 50], "radius": 1}]}),
+            "limit_exceeded",
+            "obstacles",
+        ),
+        (
+            json!({"robot": "pi-5dof", "obstacles": [{"type": "mesh",
+                "vertices": [[0,0,0],[1,0,0],[0,1,0],[1,1,0]], "triangles": [[0, 1, 2]]}]}),
+            "limit_exceeded",
+            "obstacles[0].vertices",
+        ),
+    ];
+    for (scene, code, field) in cases {
+        let r = call(&app, "POST", "/v1/scenes", Some(&scene)).await;
+        is_problem(&r, 422, code);
+        assert_eq!(r.field(), field, "{scene}");
+        // The same scene inline in a plan request: the field sits under `scene`.
+        let r = call(
+            &app,
+            "POST",
+            "/v1/plan",
+            Some(&plan_body(&scene, &paper_start(), &paper_goal())),
+        )
+        .await;
+        is_problem(&r, 422, code);
+        assert_eq!(r.field(), format!("scene.{field}"));
+    }
+}
+
+#[tokio::test]
+async fn tables_over_the_cache_budget_are_refused_before_any_work() {
+    let (app, state) = service(Config {
+        cache_bytes: 1 << 20,
+        ..config(None)
+    });
+    let r = call(&app, "POST", "/v1/scenes", Some(&paper(1000))).await;
+    is_problem(&r, 422, "limit_exceeded");
+    assert_eq!(r.field(), "roadmap.samples");
+    assert_eq!(state.cache().builds_running(), 0);
+    assert_eq!(state.cache().ready_count(), 0);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn invalid_starts_and_goals_and_options() {
+    let (app, _) = service(config(None));
+    let scene = paper(SMALL);
+    let plan = |start: serde_json::Value, goal: serde_json::Value| plan_body(&scene, &start, &goal);
+    let cases = [
+        // Out of limits (t2 >= 0).
+        (
+            plan(json!({"joints": [0, -1, 0, 0, 0]}), paper_goal()),
+            "start_invalid",
+            "start.joints[1]",
+        ),
+        (
+            plan(paper_start(), json!({"joints": [0, 0, 0, 3, 0]})),
+            "goal_invalid",
+            "goal.joints[3]",
+        ),
+        // Wrong length.
+        (
+            plan(json!({"joints": [0, 1]}), paper_goal()),
+            "invalid_joints",
+            "start.joints",
+        ),
+        // Inside the box: every IK solution collides.
+        (
+            plan(json!({"position": [6.5, 15.5, 9.0]}), paper_goal()),
+            "start_invalid",
+            "start",
+        ),
+        (
+            plan(paper_start(), json!({"position": [100, 0, 0]})),
+            "unreachable",
+            "goal.position",
+        ),
+    ];
+    for (body, code, field) in cases {
+        let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
+        is_problem(&r, 422, code);
+        assert_eq!(r.field(), field, "{body}");
+    }
+    // The start configuration colliding with the box: found by IK at the box centre.
+    let ik = call(
+        &app,
+        "POST",
+        "/v1/ik",
+        Some(&json!({"robot": "pi-5dof", "position": [6.5, 15.5, 9.0]})),
+    )
+    .await;
+    let q = ik.body["solutions"][0]["joints"].clone();
+    let r = call(
+        &app,
+        "POST",
+        "/v1/plan",
+        Some(&plan(paper_start(), json!({"joints": q}))),
+    )
+    .await;
+    is_problem(&r, 422, "goal_invalid");
+    assert_eq!(r.field(), "goal");
+
+    let with_options = |options: serde_json::Value| json!({"scene": scene, "start": paper_start(), "goal": paper_goal(), "options": options});
+    let r = call(
+        &app,
+        "POST",
+        "/v1/plan",
+        Some(&with_options(json!({"wait_ms": 10_000_000}))),
+    )
+    .await;
+    is_problem(&r, 422, "limit_exceeded");
+    assert_eq!(r.field(), "options.wait_ms");
+    let r = call(
+        &app,
+        "POST",
+        "/v1/plan",
+        Some(&with_options(json!({"step": 0.0}))),
+    )
+    .await;
+    is_problem(&r, 422, "invalid_params");
+    assert_eq!(r.field(), "options.step");
+    let both =
+        json!({"scene": scene, "scene_id": "x", "start": paper_start(), "goal": paper_goal()});
+    let r = call(&app, "POST", "/v1/plan", Some(&both)).await;
+    is_problem(&r, 422, "invalid_request");
+    let neither = json!({"start": paper_start(), "goal": paper_goal()});
+    let r = call(&app, "POST", "/v1/plan", Some(&neither)).await;
+    is_problem(&r, 422, "invalid_request");
+    let empty = json!({"scene": scene, "queries": []});
+    let r = call(&app, "POST", "/v1/plan/batch", Some(&empty)).await;
+    is_problem(&r, 422, "invalid_request");
+    let r = call(
+        &app,
+        "POST",
+        "/v1/fk",
+        Some(&json!({"robot": "pi-5dof", "joints": [0, 0, 0, 0]})),
+    )
+    .await;
+    is_problem(&r, 422, "invalid_joints");
+    assert_eq!(r.field(), "joints");
+}
+
+#[tokio::test]
+async fn batch_size_is_bounded() {
+    let (app, _) = service(Config {
+        limits: Limits {
+            batch: 2,
+            ..Limits::default()
+        },
+        ..config(None)
+    });
+    let q = json!({"start": paper_start(), "goal": paper_goal()});
+    let r = call(
+        &app,
+        "POST",
+        "/v1/plan/batch",
+        Some(&json!({"scene_id": "x", "queries": [q, q, q]})),
+    )
+    .await;
+    is_problem(&r, 422, "limit_exceeded");
+    assert_eq!(r.field(), "queries");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn build_timeout_and_overload_are_503_with_retry_after() {
+    let (app, state) = service(Config {
+        build_concurrency: 1,
+        build_queue: 0,
+        ..config(None)
+    });
+    // wait_ms 0 on an unseen scene: the build starts, the request does not wait.
+    let body = json!({"scene": paper(600), "start": paper_start(), "goal": paper_goal(),
+                      "options": {"wait_ms": 0}});
+    let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
+    is_problem(&r, 503, "build_timeout");
+    assert_eq!(
+        r.headers["retry-after"],
+        r.body["retry_after_s"].to_string().as_str()
+    );
+    // A second scene while the first builds: no slot and no queue.
+    let r = call(&app, "POST", "/v1/scenes", Some(&paper(601))).await;
+    is_problem(&r, 503, "overloaded");
+    assert!(r.headers.contains_key("retry-after"));
+    // The first build went on; it finishes and serves.
+    assert!(state.cache().flush(Duration::from_secs(60)).await);
+    let body = json!({"scene": paper(600), "start": paper_start(), "goal": paper_goal()});
+    let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
+    assert_eq!(r.status, 200);
+    assert_eq!(r.body["cache"], "hit");
+}
