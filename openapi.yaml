@@ -57,7 +57,11 @@ paths:
         Validates the scene and starts its build (shared with every concurrent request for
         the same scene). Answers `202` with `status: building` while it runs, or `200` with
         `status: ready` and `stats` when the roadmap is prepared already (in memory or in
-        the store), or `200` with `status: failed` and `error` when its build failed.
+        the store). A scene whose last build failed is built again (a failure does not
+        poison its id); `GET /v1/scenes/{scene_id}` reports the failure until then. A scene
+        whose all-pairs tables alone (6 bytes per node pair, up to `samples * sheets`
+        nodes) would exceed the service's cache budget is refused with `422
+        limit_exceeded` before any work.
       requestBody:
         required: true
         content:
@@ -99,7 +103,17 @@ paths:
                   roadmap: {samples: 3000, seed: 7, margin: 0.005, max_edge_step: 0.8, engine: dijkstra}
       responses:
         '200':
-          description: The roadmap is prepared (`ready`) or its build failed (`failed`).
+          description: The roadmap is prepared (`ready`), in memory or in the store.
+          links:
+            getScene:
+              operationId: getScene
+              parameters: {scene_id: '$response.body#/scene_id'}
+            getRoadmap:
+              operationId: getRoadmap
+              parameters: {scene_id: '$response.body#/scene_id'}
+            deleteScene:
+              operationId: deleteScene
+              parameters: {scene_id: '$response.body#/scene_id'}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SceneStatus'}
@@ -130,6 +144,16 @@ paths:
                       code: scene_failed}
         '202':
           description: The build has started (or was running already).
+          links:
+            getScene:
+              operationId: getScene
+              parameters: {scene_id: '$response.body#/scene_id'}
+            getRoadmap:
+              operationId: getRoadmap
+              parameters: {scene_id: '$response.body#/scene_id'}
+            deleteScene:
+              operationId: deleteScene
+              parameters: {scene_id: '$response.body#/scene_id'}
           headers:
             Location:
               description: The scene's status resource, `/v1/scenes/{scene_id}`.
@@ -994,9 +1018,12 @@ components:
       additionalProperties: false
       properties:
         samples:
-          description: Collision-free Monte-Carlo samples (end-effector points) to draw.
+          description: |
+            Collision-free Monte-Carlo samples (end-effector points) to draw. The service
+            may bound it lower (`--max-samples`, default 10000): beyond its bound the answer
+            is `422 limit_exceeded`.
           type: integer
-          minimum: 1
+          minimum: 4
           maximum: 30000
           default: 2000
         seed:

@@ -101,7 +101,47 @@ pub fn parse<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, Error> {
     })?;
     de.end()
         .map_err(|e| Error::client(ProblemCode::MalformedJson, e.to_string()))?;
+    // Optional fields are left out for their default, never `null` (as the spec says);
+    // serde would read `null` as "absent", so look for it, in the rare bodies that hold
+    // the word at all.
+    if memchr_null(bytes)
+        && let Ok(v) = serde_json::from_slice::<serde_json::Value>(bytes)
+        && let Some(at) = find_null(&v, String::new())
+    {
+        return Err(Error::field(
+            ProblemCode::InvalidRequest,
+            at,
+            "null is not a value here: leave an optional field out for its default",
+        ));
+    }
     Ok(value)
+}
+
+fn memchr_null(bytes: &[u8]) -> bool {
+    bytes.windows(4).any(|w| w == b"null")
+}
+
+/// The path of the first `null` in `v`, e.g. `options.wait_ms` or `queries[2].goal`.
+fn find_null(v: &serde_json::Value, at: String) -> Option<String> {
+    use serde_json::Value;
+    match v {
+        Value::Null => Some(if at.is_empty() { ".".to_owned() } else { at }),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| find_null(x, format!("{at}[{i}]"))),
+        Value::Object(m) => m.iter().find_map(|(k, x)| {
+            find_null(
+                x,
+                if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                },
+            )
+        }),
+        _ => None,
+    }
 }
 
 impl<T: Serialize> IntoResponse for Json<T> {

@@ -74,9 +74,41 @@ async fn not_found(method: Method, uri: Uri) -> Error {
     )
 }
 
-async fn method_not_allowed(method: Method, uri: Uri) -> Error {
-    Error::client(
+async fn method_not_allowed(method: Method, uri: Uri) -> axum::response::Response {
+    let allowed = allowed_methods(uri.path());
+    let mut response = Error::client(
         ProblemCode::MethodNotAllowed,
-        format!("{} does not accept {method}", uri.path()),
+        format!(
+            "{} does not accept {method}; it accepts {}",
+            uri.path(),
+            allowed.join(", ")
+        ),
     )
+    .into_response();
+    if let Ok(v) = axum::http::HeaderValue::from_str(&allowed.join(", ")) {
+        response.headers_mut().insert(axum::http::header::ALLOW, v);
+    }
+    response
+}
+
+/// The methods [`ROUTES`] has for `path` (a `{param}` matches any one segment; `GET`
+/// implies `HEAD`).
+fn allowed_methods(path: &str) -> Vec<&'static str> {
+    let segments: Vec<&str> = path.trim_end_matches('/').split('/').collect();
+    let mut methods = Vec::new();
+    for (method, pattern) in ROUTES {
+        let pat: Vec<&str> = pattern.split('/').collect();
+        let matches = pat.len() == segments.len()
+            && pat
+                .iter()
+                .zip(&segments)
+                .all(|(p, s)| p.starts_with('{') || p == s);
+        if matches {
+            methods.push(*method);
+            if *method == "GET" {
+                methods.push("HEAD");
+            }
+        }
+    }
+    methods
 }
