@@ -1186,7 +1186,9 @@ components:
       additionalProperties: false
       properties:
         wait_ms:
-          description: How long to wait for the scene's build (ms); past it `503` `build_timeout`.
+          description: |
+            How long to wait for the scene's build (ms); past it `503` `build_timeout`. The
+            service bounds it (`--max-wait-ms`, default 120000): beyond, `422 limit_exceeded`.
           type: integer
           minimum: 0
           default: 30000
@@ -1197,7 +1199,9 @@ components:
           type: boolean
           default: true
         timeout_ms:
-          description: Planning deadline once the roadmap is ready (ms); past it `no_path`.
+          description: |
+            Planning deadline once the roadmap is ready (ms); past it `no_path`. The service
+            bounds it (`--max-timeout-ms`, default 10000): beyond, `422 limit_exceeded`.
           type: integer
           minimum: 0
           default: 1000
@@ -1277,6 +1281,7 @@ components:
         scene_id: {$ref: '#/components/schemas/SceneId'}
         scene: {$ref: '#/components/schemas/Scene'}
         queries:
+          description: The queries, at least one; the service bounds the count (`--max-batch`, default 256).
           type: array
           items: {$ref: '#/components/schemas/Query'}
           minItems: 1

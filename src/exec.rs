@@ -92,3 +92,36 @@ impl Drop for CancelOnDrop {
         self.0.store(true, Ordering::Relaxed);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dropping_the_guard_sets_the_flag() {
+        let guard = CancelOnDrop::new();
+        let flag = guard.flag();
+        assert!(!flag.load(Ordering::Relaxed));
+        drop(guard);
+        assert!(flag.load(Ordering::Relaxed));
+    }
+
+    #[tokio::test]
+    async fn a_full_pool_refuses_at_once() {
+        let pool = Arc::new(Pool::new("test", 1, 0, 3));
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let busy = {
+            let pool = pool.clone();
+            tokio::spawn(async move { pool.run(move || rx.recv().ok()).await })
+        };
+        while pool.admit.available_permits() > 0 {
+            tokio::task::yield_now().await;
+        }
+        let refused = pool.run(|| ()).await.unwrap_err();
+        assert_eq!(refused.code(), armplan_api::ProblemCode::Overloaded);
+        assert_eq!(refused.problem().retry_after_s, Some(3));
+        tx.send(()).unwrap();
+        assert!(busy.await.unwrap().is_ok());
+        assert!(pool.run(|| 1).await.is_ok());
+    }
+}

@@ -172,6 +172,7 @@ impl AppState {
             status,
             method,
             Duration::from_secs_f64(outcome.timing.total.max(0.0) / 1e6),
+            u64::from(outcome.stats.motion_checks),
         );
     }
 }

@@ -105,6 +105,7 @@ pub struct Metrics {
     build_seconds: Mutex<Histogram>,
     plans: Mutex<BTreeMap<(&'static str, &'static str), u64>>,
     plan_seconds: Mutex<Histogram>,
+    motion_checks: AtomicU64,
     store_errors: AtomicU64,
 }
 
@@ -121,6 +122,7 @@ impl Default for Metrics {
             build_seconds: Mutex::new(Histogram::new(&BUILD_BUCKETS)),
             plans: Mutex::default(),
             plan_seconds: Mutex::new(Histogram::new(&PLAN_BUCKETS)),
+            motion_checks: AtomicU64::new(0),
             store_errors: AtomicU64::new(0),
         }
     }
@@ -178,9 +180,17 @@ impl Metrics {
         }
     }
 
-    /// Counts a plan outcome (`status`: `found`, `no_path`, `invalid`) by method, and its
-    /// planning time.
-    pub fn plan(&self, status: &'static str, method: &'static str, elapsed: Duration) {
+    /// Counts a plan outcome (`status`: `found`, `no_path`, `invalid`) by method, its
+    /// planning time and the certified motion checks it ran.
+    pub fn plan(
+        &self,
+        status: &'static str,
+        method: &'static str,
+        elapsed: Duration,
+        motion_checks: u64,
+    ) {
+        self.motion_checks
+            .fetch_add(motion_checks, Ordering::Relaxed);
         *lock(&self.plans).entry((status, method)).or_default() += 1;
         lock(&self.plan_seconds).observe(elapsed.as_secs_f64());
     }
@@ -271,6 +281,15 @@ impl Metrics {
         );
         out.push_str("# TYPE armplan_plan_duration_seconds histogram\n");
         lock(&self.plan_seconds).render(&mut out, "armplan_plan_duration_seconds", "");
+        out.push_str(
+            "# HELP armplan_plan_motion_checks_total Certified motion checks run by queries.\n",
+        );
+        out.push_str("# TYPE armplan_plan_motion_checks_total counter\n");
+        let _ = writeln!(
+            out,
+            "armplan_plan_motion_checks_total {}",
+            self.motion_checks.load(Ordering::Relaxed)
+        );
         out.push_str("# HELP armplan_store_errors_total Failed store reads and writes.\n");
         out.push_str("# TYPE armplan_store_errors_total counter\n");
         let _ = writeln!(
