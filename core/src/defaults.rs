@@ -29,4 +29,4 @@ pub const FLAT_NEIGHBOURS: usize = 12;
 pub const MAX_SAMPLES: usize = 30_000;
 /// Joint step (radians) between evaluations when integrating the end-effector trace
 /// length of a motion.
-pub const TRACE_STEP: Real = 0.05;
+pub const TRACE_STEP: Real = 0.1;

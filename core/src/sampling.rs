@@ -154,8 +154,8 @@ fn draw_chunk(checker: &CollisionChecker, seed: u64, k: u64) -> (Vec<Real>, Vec<
                 j.min
             };
         }
-        let frames = robot.fk(&q);
-        if checker.is_valid_frames(&frames) {
+        let frames = robot.origins(&q);
+        if checker.is_valid_origins(&frames) {
             configs.extend_from_slice(&q);
             points.push(frames.end_effector().into());
         }

@@ -20,7 +20,7 @@ pub use motion::MotionStats;
 
 use crate::math::{MAX_DOF, Point3, Real};
 use crate::robot::Robot;
-use crate::robot::fk::Frames;
+use crate::robot::fk::Origins;
 use crate::scene::{Obstacle, ObstacleError};
 use body::{Body, segment_aabb};
 
@@ -137,11 +137,11 @@ impl CollisionChecker {
     /// # Complexity
     /// One FK, then `dof x obstacles` AABB tests and an exact test per overlapping pair.
     pub fn is_valid(&self, q: &[Real]) -> bool {
-        self.is_valid_frames(&self.robot.fk(q))
+        self.is_valid_origins(&self.robot.origins(q))
     }
 
-    /// As [`Self::is_valid`] for precomputed frames.
-    pub fn is_valid_frames(&self, frames: &Frames) -> bool {
+    /// As [`Self::is_valid`] for precomputed frame origins.
+    pub fn is_valid_origins(&self, frames: &Origins) -> bool {
         for i in 0..self.robot.dof() {
             let (a, b) = (frames.origin(i), frames.origin(i + 1));
             let r = self.inflated[i];
@@ -162,16 +162,16 @@ impl CollisionChecker {
     /// obstacle, minus the margin. Positive means valid; `<= 0` means in collision or
     /// within the margin. `Real::INFINITY` with no obstacles.
     pub fn clearance(&self, q: &[Real]) -> Real {
-        let frames = self.robot.fk(q);
+        let frames = self.robot.origins(q);
         let mut out = [0.0; MAX_DOF];
         self.segment_clearances(&frames, &[Real::INFINITY; MAX_DOF], &mut out)
     }
 
-    /// Per-segment clearances for `frames`, each capped at `cap[i]` (an obstacle that
+    /// Per-segment clearances for the frame origins `frames`, each capped at `cap[i]` (an obstacle that
     /// cannot come closer than `cap[i]` is not queried exactly), written to `out[i]`.
     /// Returns the minimum. Stops early (returning that non-positive value) at the first
     /// segment in collision.
-    pub fn segment_clearances(&self, frames: &Frames, cap: &[Real], out: &mut [Real]) -> Real {
+    pub fn segment_clearances(&self, frames: &Origins, cap: &[Real], out: &mut [Real]) -> Real {
         let mut min = Real::INFINITY;
         for i in 0..self.robot.dof() {
             let c = self.segment_clearance(frames.origin(i), frames.origin(i + 1), i, cap[i]);

@@ -66,7 +66,7 @@ impl CollisionChecker {
                 q[j] = qa[j] + s * (qb[j] - qa[j]);
             }
             stats.evaluations += 1;
-            let frames = self.robot.fk(&q);
+            let frames = self.robot.origins(&q);
             // Clearance beyond the whole motion's displacement is of no use: cap there.
             let cap: [Real; MAX_DOF] = std::array::from_fn(|i| bound[i] * 1.000_001 + 1e-12);
             if self.segment_clearances(&frames, &cap, &mut clear) <= 0.0 {

@@ -118,7 +118,10 @@ pub(super) fn plan(
         timing.optimize = us(t);
         let t = Instant::now();
         if !term.should_stop() {
+            // Shortcuts may start and end between the original waypoints.
+            refine::subdivide(&mut path, refine::SHORTCUT_DENSITY);
             refine::shortcut(prep, &mut path, options.seed, &mut stats, term);
+            refine::straighten(prep, &mut path, &mut stats, term);
         }
         timing.shortcut = us(t);
         let t = Instant::now();

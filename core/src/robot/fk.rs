@@ -58,7 +58,79 @@ impl Frames {
     }
 }
 
+/// The frame origins of one configuration (`dof + 1` points): what collision checks and
+/// the end effector need, computed without storing rotations.
+#[derive(Clone, Copy, Debug)]
+pub struct Origins {
+    len: usize,
+    p: [Point3; MAX_DOF + 1],
+}
+
+impl Origins {
+    /// Number of origins (`dof + 1`).
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Always false: the world origin is always there.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Origin of frame `k`.
+    #[inline]
+    pub fn origin(&self, k: usize) -> Point3 {
+        self.p[k]
+    }
+
+    /// The end-effector point.
+    pub fn end_effector(&self) -> Point3 {
+        self.p[self.len - 1]
+    }
+}
+
 impl Robot {
+    /// The local transform of joint `i` at joint value `qi`: rotation and translation of
+    /// frame `i + 1` in frame `i`.
+    #[inline]
+    fn local_transform(&self, i: usize, qi: Real) -> (Matrix3, Vector3) {
+        let j = &self.joints[i];
+        let (st, ct) = (qi + j.theta_offset).sin_cos();
+        let (ca, sa) = self.cos_sin_alpha(i);
+        match self.convention {
+            Convention::Modified => (
+                Matrix3::new(ct, -st, 0.0, ca * st, ca * ct, -sa, sa * st, sa * ct, ca),
+                Vector3::new(j.a, -sa * j.d, ca * j.d),
+            ),
+            Convention::Standard => (
+                Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca),
+                Vector3::new(j.a * ct, j.a * st, j.d),
+            ),
+        }
+    }
+
+    /// The frame origins for `q` (what the collision model needs).
+    ///
+    /// # Complexity
+    /// `O(dof)`, like [`Robot::fk`], without storing rotations.
+    pub fn origins(&self, q: &[Real]) -> Origins {
+        debug_assert_eq!(q.len(), self.dof());
+        let n = self.dof();
+        let mut out = Origins {
+            len: n + 1,
+            p: [Point3::origin(); MAX_DOF + 1],
+        };
+        let mut rot = Matrix3::identity();
+        let mut pos = Vector3::zeros();
+        for i in 0..n {
+            let (lr, lp) = self.local_transform(i, q[i]);
+            pos += rot * lp;
+            rot *= lr;
+            out.p[i + 1] = Point3::from(pos);
+        }
+        out
+    }
+
     /// All link frames for configuration `q`.
     ///
     /// `q` must have `dof` entries (not checked against limits: FK is defined everywhere).
@@ -86,19 +158,8 @@ impl Robot {
         out.len = n + 1;
         out.rot[0] = Matrix3::identity();
         out.pos[0] = Vector3::zeros();
-        for (i, j) in self.joints.iter().enumerate() {
-            let (st, ct) = (q[i] + j.theta_offset).sin_cos();
-            let (ca, sa) = self.cos_sin_alpha(i);
-            let (local_rot, local_pos) = match self.convention {
-                Convention::Modified => (
-                    Matrix3::new(ct, -st, 0.0, ca * st, ca * ct, -sa, sa * st, sa * ct, ca),
-                    Vector3::new(j.a, -sa * j.d, ca * j.d),
-                ),
-                Convention::Standard => (
-                    Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca),
-                    Vector3::new(j.a * ct, j.a * st, j.d),
-                ),
-            };
+        for i in 0..n {
+            let (local_rot, local_pos) = self.local_transform(i, q[i]);
             let prev_rot = out.rot[i];
             out.pos[i + 1] = out.pos[i] + prev_rot * local_pos;
             out.rot[i + 1] = prev_rot * local_rot;
@@ -107,7 +168,14 @@ impl Robot {
 
     /// The end-effector point for `q`.
     pub fn end_effector(&self, q: &[Real]) -> Point3 {
-        self.fk(q).end_effector()
+        let mut rot = Matrix3::identity();
+        let mut pos = Vector3::zeros();
+        for (i, &qi) in q.iter().enumerate().take(self.dof()) {
+            let (lr, lp) = self.local_transform(i, qi);
+            pos += rot * lp;
+            rot *= lr;
+        }
+        Point3::from(pos)
     }
 
     /// The world point on joint `j`'s axis and the axis direction, from `frames`.
@@ -148,6 +216,17 @@ mod tests {
         let g = arm.end_effector(&[1.57, 1.02, -1.82, -1.82, 0.0]);
         assert!(near(s, [5.0, 10.0, 20.0], 0.05), "{s:?}");
         assert!(near(g, [0.0, 20.0, 0.0], 0.05), "{g:?}");
+    }
+
+    #[test]
+    fn origins_and_end_effector_match_frames() {
+        let arm = Robot::pi_5dof();
+        let q = [0.3, 1.0, -0.5, -1.0, 0.7];
+        let (f, o) = (arm.fk(&q), arm.origins(&q));
+        for k in 0..f.len() {
+            assert!((f.origin(k) - o.origin(k)).norm() < 1e-12);
+        }
+        assert!((arm.end_effector(&q) - f.end_effector()).norm() < 1e-12);
     }
 
     #[test]
