@@ -122,8 +122,8 @@ impl Robot {
         };
         let mut rot = Matrix3::identity();
         let mut pos = Vector3::zeros();
-        for i in 0..n {
-            let (lr, lp) = self.local_transform(i, q[i]);
+        for (i, &qi) in q.iter().enumerate().take(n) {
+            let (lr, lp) = self.local_transform(i, qi);
             pos += rot * lp;
             rot *= lr;
             out.p[i + 1] = Point3::from(pos);
@@ -158,8 +158,8 @@ impl Robot {
         out.len = n + 1;
         out.rot[0] = Matrix3::identity();
         out.pos[0] = Vector3::zeros();
-        for i in 0..n {
-            let (local_rot, local_pos) = self.local_transform(i, q[i]);
+        for (i, &qi) in q.iter().enumerate().take(n) {
+            let (local_rot, local_pos) = self.local_transform(i, qi);
             let prev_rot = out.rot[i];
             out.pos[i + 1] = out.pos[i] + prev_rot * local_pos;
             out.rot[i + 1] = prev_rot * local_rot;
