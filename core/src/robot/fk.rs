@@ -109,6 +109,23 @@ impl Robot {
         }
     }
 
+    /// The translation of frame `i + 1` in frame `i` (no trigonometry in the modified
+    /// convention, where it does not depend on the joint angle).
+    #[inline]
+    fn local_translation(&self, i: usize, qi: Real) -> Vector3 {
+        let j = &self.joints[i];
+        match self.convention {
+            Convention::Modified => {
+                let (ca, sa) = self.cos_sin_alpha(i);
+                Vector3::new(j.a, -sa * j.d, ca * j.d)
+            }
+            Convention::Standard => {
+                let (st, ct) = (qi + j.theta_offset).sin_cos();
+                Vector3::new(j.a * ct, j.a * st, j.d)
+            }
+        }
+    }
+
     /// The frame origins for `q` (what the collision model needs).
     ///
     /// # Complexity
@@ -122,12 +139,15 @@ impl Robot {
         };
         let mut rot = Matrix3::identity();
         let mut pos = Vector3::zeros();
-        for (i, &qi) in q.iter().enumerate().take(n) {
+        for (i, &qi) in q.iter().enumerate().take(n - 1) {
             let (lr, lp) = self.local_transform(i, qi);
             pos += rot * lp;
             rot *= lr;
             out.p[i + 1] = Point3::from(pos);
         }
+        // The last frame's rotation is not needed: only its origin.
+        pos += rot * self.local_translation(n - 1, q[n - 1]);
+        out.p[n] = Point3::from(pos);
         out
     }
 
@@ -168,14 +188,15 @@ impl Robot {
 
     /// The end-effector point for `q`.
     pub fn end_effector(&self, q: &[Real]) -> Point3 {
+        let n = self.dof();
         let mut rot = Matrix3::identity();
         let mut pos = Vector3::zeros();
-        for (i, &qi) in q.iter().enumerate().take(self.dof()) {
+        for (i, &qi) in q.iter().enumerate().take(n - 1) {
             let (lr, lp) = self.local_transform(i, qi);
             pos += rot * lp;
             rot *= lr;
         }
-        Point3::from(pos)
+        Point3::from(pos + rot * self.local_translation(n - 1, q[n - 1]))
     }
 
     /// The world point on joint `j`'s axis and the axis direction, from `frames`.
