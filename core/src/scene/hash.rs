@@ -176,3 +176,103 @@ pub(crate) fn scene_hash(scene: &Scene) -> SceneHash {
     e.b(p.engine.code());
     SceneHash(*blake3::hash(&e.0).as_bytes())
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::roadmap::RoadmapParams;
+    use crate::robot::Robot;
+    use crate::scene::{IDENTITY_ROTATION, Obstacle, Scene};
+
+    fn scene(obstacles: Vec<Obstacle>, params: RoadmapParams) -> Scene {
+        Scene::new(Robot::pi_5dof(), obstacles, params).unwrap()
+    }
+
+    fn ball(x: f64) -> Obstacle {
+        Obstacle::Sphere {
+            center: [x, 0.0, 0.0],
+            radius: 1.0,
+        }
+    }
+
+    #[test]
+    fn same_scene_written_differently_has_one_hash() {
+        let p = RoadmapParams::default();
+        let a = scene(vec![ball(1.0), ball(2.0)], p);
+        // Obstacle order, -0.0, a negated quaternion and an unnormalised normal.
+        assert_eq!(a.hash(), scene(vec![ball(2.0), ball(1.0)], p).hash());
+        assert_eq!(
+            scene(vec![ball(0.0)], p).hash(),
+            scene(vec![ball(-0.0)], p).hash()
+        );
+        let boxed = |r: [f64; 4]| Obstacle::Box {
+            center: [1.0, 2.0, 3.0],
+            size: [1.0; 3],
+            rotation: r,
+        };
+        assert_eq!(
+            scene(vec![boxed(IDENTITY_ROTATION)], p).hash(),
+            scene(vec![boxed([-1.0, 0.0, 0.0, 0.0])], p).hash()
+        );
+        let floor = |n: [f64; 3]| Obstacle::HalfSpace {
+            normal: n,
+            offset: 0.0,
+        };
+        assert_eq!(
+            scene(vec![floor([0.0, 0.0, 1.0])], p).hash(),
+            scene(vec![floor([0.0, 0.0, 3.0])], p).hash()
+        );
+        // A preset and its expanded DH table are the same robot.
+        let r = Robot::pi_5dof();
+        let expanded = Robot::new(r.convention(), r.joints().to_vec(), r.link_radii()).unwrap();
+        assert_eq!(
+            a.hash(),
+            Scene::new(expanded, vec![ball(1.0), ball(2.0)], p)
+                .unwrap()
+                .hash()
+        );
+    }
+
+    #[test]
+    fn anything_that_changes_the_roadmap_changes_the_hash() {
+        let p = RoadmapParams::default();
+        let base = scene(vec![ball(1.0)], p).hash();
+        let variants = [
+            scene(vec![ball(1.5)], p),
+            scene(vec![ball(1.0), ball(1.0)], p),
+            scene(vec![], p),
+            scene(vec![ball(1.0)], RoadmapParams { seed: 2, ..p }),
+            scene(vec![ball(1.0)], RoadmapParams { samples: 2001, ..p }),
+            scene(vec![ball(1.0)], RoadmapParams { margin: 0.1, ..p }),
+            scene(vec![ball(1.0)], RoadmapParams { sheets: 1, ..p }),
+            scene(vec![ball(1.0)], RoadmapParams { phi_grid: 16, ..p }),
+            scene(
+                vec![ball(1.0)],
+                RoadmapParams {
+                    max_edge_step: 0.9,
+                    ..p
+                },
+            ),
+            scene(
+                vec![ball(1.0)],
+                RoadmapParams {
+                    engine: crate::all_pairs::Engine::FloydWarshall,
+                    ..p
+                },
+            ),
+        ];
+        for v in &variants {
+            assert_ne!(v.hash(), base, "{:?}", v.params());
+        }
+        let mut joints = Robot::pi_5dof().joints().to_vec();
+        joints[3].max = 1.0;
+        let r = Robot::new(crate::robot::Convention::Modified, joints, &[1.0]).unwrap();
+        assert_ne!(Scene::new(r, vec![ball(1.0)], p).unwrap().hash(), base);
+        let thick = Robot::new(
+            crate::robot::Convention::Modified,
+            Robot::pi_5dof().joints().to_vec(),
+            &[1.5],
+        )
+        .unwrap();
+        assert_ne!(Scene::new(thick, vec![ball(1.0)], p).unwrap().hash(), base);
+    }
+}
