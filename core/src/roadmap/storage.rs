@@ -31,6 +31,8 @@ pub const MAGIC: [u8; 8] = *b"ARMPLAN\0";
 /// Current format version; any other is rejected.
 pub const FORMAT_VERSION: u32 = 1;
 const HEADER_LEN: usize = 88;
+/// Bytes read per `read_exact` call when loading arrays.
+const READ_CHUNK_BYTES: usize = 16 << 20;
 const STATS_WORDS: usize = 18;
 /// The most nodes a stored roadmap may declare.
 pub const MAX_NODES: usize = 200_000;
@@ -137,7 +139,6 @@ fn payload_parts(r: &Roadmap) -> Vec<std::borrow::Cow<'_, [u8]>> {
         t.tables.to_bits(),
         t.total.to_bits(),
     ];
-    let le = |b: &[u8]| -> Vec<u8> { b.to_vec() };
     let mut edges = Vec::with_capacity(r.edges.len() * 12);
     for &(a, b, w) in &r.edges {
         edges.extend_from_slice(&a.to_le_bytes());
@@ -145,7 +146,7 @@ fn payload_parts(r: &Roadmap) -> Vec<std::borrow::Cow<'_, [u8]>> {
         edges.extend_from_slice(&w.to_le_bytes());
     }
     let mut parts: Vec<Cow<'_, [u8]>> = vec![
-        Cow::Owned(le(bytemuck::cast_slice(&stats.map(u64::to_le)))),
+        Cow::Owned(to_le_bytes_u64(&stats).into_owned()),
         to_le_bytes_f64(bytemuck::cast_slice(&r.points)),
         to_le_bytes_u32(&r.node_point),
         to_le_bytes_f64(&r.node_configs),
@@ -176,10 +177,18 @@ macro_rules! le_codec {
                 std::borrow::Cow::Owned(v.iter().flat_map(|x| x.to_le_bytes()).collect())
             }
         }
-        /// Reads `len` values with one `read_exact` into a typed buffer.
+        /// Reads `len` values into a typed buffer, a large chunk per `read_exact`: the
+        /// buffer grows with the data actually read, so a header that lies about the
+        /// counts cannot make the reader allocate more than the stream holds.
         fn $from(r: &mut impl Read, len: usize) -> Result<Vec<$t>, StorageError> {
-            let mut v: Vec<$t> = vec![<$t>::default(); len];
-            read_exact(r, bytemuck::cast_slice_mut(&mut v))?;
+            let chunk = READ_CHUNK_BYTES / std::mem::size_of::<$t>();
+            let mut v: Vec<$t> = Vec::with_capacity(len.min(chunk));
+            while v.len() < len {
+                let start = v.len();
+                let end = (start + chunk).min(len);
+                v.resize(end, <$t>::default());
+                read_exact(r, bytemuck::cast_slice_mut(&mut v[start..end]))?;
+            }
             if cfg!(target_endian = "big") {
                 for x in &mut v {
                     *x = <$t>::from_le_bytes(x.to_ne_bytes());
@@ -365,14 +374,7 @@ pub fn read(
     ))
 }
 
-fn read_u64s(r: &mut impl Read, len: usize) -> Result<Vec<u64>, StorageError> {
-    let mut v = vec![0u64; len];
-    read_exact(r, bytemuck::cast_slice_mut(&mut v))?;
-    for x in &mut v {
-        *x = u64::from_le(*x);
-    }
-    Ok(v)
-}
+le_codec!(to_le_bytes_u64, read_u64s, u64);
 
 /// Writes `roadmap` to `path` atomically: a temporary file in the same directory, synced,
 /// renamed over `path`, and the directory synced. A crash leaves either the old file or
@@ -411,6 +413,9 @@ pub fn save_atomic(path: &Path, roadmap: &Roadmap, hash: &[u8; 32]) -> io::Resul
 /// [`StorageError`].
 pub fn load(path: &Path, expected: Option<&[u8; 32]>) -> Result<(Roadmap, [u8; 32]), StorageError> {
     let file = std::fs::File::open(path)?;
+    if file.metadata()?.len() < HEADER_LEN as u64 {
+        return Err(StorageError::Truncated);
+    }
     let mut r = io::BufReader::with_capacity(1 << 16, file);
     read(&mut r, expected)
 }

@@ -200,3 +200,56 @@ fn storage_round_trips_bit_exactly_and_rejects_damage() {
     long.push(0);
     assert!(storage::read(&mut long.as_slice(), None).is_err());
 }
+
+/// Recomputes both checksums so that a mutation reaches the structural validation.
+fn reseal(bytes: &mut [u8]) {
+    use xxhash_rust::xxh3::xxh3_64;
+    let payload = xxh3_64(&bytes[88..]);
+    bytes[72..80].copy_from_slice(&payload.to_le_bytes());
+    let header = xxh3_64(&bytes[..80]);
+    bytes[80..88].copy_from_slice(&header.to_le_bytes());
+}
+
+/// Mutated and resealed files (so checksums pass and the structural checks must catch the
+/// damage), and truncations at every kind of offset: `read` answers a typed error or a
+/// consistent roadmap, never a panic or a huge allocation.
+#[test]
+fn damaged_files_never_panic() {
+    use rand::{RngExt, SeedableRng};
+    let scene = paper(7, 60);
+    let r = build(&scene);
+    let good = bytes(&scene, &r);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(99);
+    let (mut rejected, mut accepted) = (0, 0);
+    for case in 0..3000 {
+        let mut b = good.clone();
+        let edits = rng.random_range(1..4);
+        for _ in 0..edits {
+            // Header fields half of the time: counts, widths, lengths.
+            let i = if case % 2 == 0 {
+                rng.random_range(8..72)
+            } else {
+                rng.random_range(88..b.len())
+            };
+            b[i] = rng.random();
+        }
+        reseal(&mut b);
+        if case % 5 == 0 {
+            let cut = rng.random_range(0..b.len());
+            b.truncate(cut);
+        }
+        match storage::read(&mut b.as_slice(), None) {
+            Ok((m, _)) => {
+                accepted += 1;
+                // What loads is consistent enough to plan on.
+                assert_eq!(m.tables().n(), m.node_count());
+                for n in 0..m.node_count() {
+                    assert!(m.node_point(n) < m.points().len());
+                }
+            }
+            Err(_) => rejected += 1,
+        }
+    }
+    eprintln!("damaged files: {rejected} rejected, {accepted} accepted (payload edits in values)");
+    assert!(rejected > 1000);
+}
