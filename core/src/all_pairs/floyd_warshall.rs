@@ -6,9 +6,10 @@
 //! contiguous chunk, and `n` is padded up to `nb * TILE` with isolated nodes. For each
 //! k-block `K` (the classic three phases of blocked Floyd-Warshall):
 //! 1. the diagonal tile `(K, K)` runs plain Floyd-Warshall on itself;
-//! 2. the other tiles of row-block `K` relax through it (in parallel);
-//! 3. every other row-block `I` (in parallel) relaxes its tile `(I, K)` through the diagonal
-//!    tile, then every other tile `(I, J)` through `(I, K)` and `(K, J)`.
+//! 2. the other tiles of row-block `K` relax through it (in parallel): `C = D (x) C`, the
+//!    min-plus product with the closed diagonal tile `D` (see [`k_block`]);
+//! 3. every other row-block `I` (in parallel) relaxes its tile `(I, K)` through `D`
+//!    (`C = C (x) D`), then every other tile `(I, J)` through `(I, K)` and `(K, J)`.
 //!
 //! Phases 2 and 3 are min-plus tile products computed by one kernel ([`product_tile`]) that
 //! keeps `W` distances and hops of one output row in registers over the whole `k` loop;
@@ -31,7 +32,7 @@ use crate::termination::Termination;
 
 /// Tile edge in nodes.
 pub(super) const TILE: usize = 64;
-/// Register block: output-row entries the phase-3 kernel keeps in registers.
+/// Register block: output-row entries the product kernel keeps in registers.
 const W: usize = 16;
 const TT: usize = TILE * TILE;
 
