@@ -46,11 +46,11 @@ pub const FW_TILE: usize = floyd_warshall::TILE;
 /// Dijkstra from every source costs about `n^2 (degree * c_e + c_v)` (`c_e` an edge
 /// relaxation, `c_v` a heap pop) and Floyd-Warshall at most `n^3 * c_f` (`c_f` one lane of
 /// the vectorised min, less on sparse graphs where it skips infinite work), so Dijkstra
-/// wins while `degree` is below a fixed fraction of `n`. Measured on random geometric
-/// graphs (2 cores): the engines take about the same time at degree ~40 for n = 1,000 and
-/// ~110 for n = 2,000, and Dijkstra is 2x faster at degree 227 for n = 4,000; see
-/// `benches/README.md`.
-pub const DENSE_DEGREE_RATIO: usize = 16;
+/// wins while `degree` is below a fraction of `n`. Measured on random geometric graphs:
+/// the engines cross at degree ~220 for n = 2,000 (one thread), Dijkstra is 2x faster at
+/// degree 227 for n = 4,000 and within 10% of Floyd-Warshall up to degree 69 at n = 1,000;
+/// see `benches/README.md`.
+pub const DENSE_DEGREE_RATIO: usize = 8;
 
 /// Which algorithm builds the table.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
