@@ -47,9 +47,9 @@ pub const FW_TILE: usize = floyd_warshall::TILE;
 /// relaxation, `c_v` a heap pop) and Floyd-Warshall at most `n^3 * c_f` (`c_f` one lane of
 /// the vectorised min, less on sparse graphs where it skips infinite work), so Dijkstra
 /// wins while `degree` is below a fraction of `n`. Measured on random geometric graphs:
-/// the engines cross at degree ~220 for n = 2,000 (one thread), Dijkstra is 2x faster at
-/// degree 227 for n = 4,000 and within 10% of Floyd-Warshall up to degree 69 at n = 1,000;
-/// see `benches/README.md`.
+/// the engines cross at degree ~220 for n = 2,000 (one thread); at n = 4,000 Dijkstra is
+/// still 2x faster at degree 227; at n = 1,000 the two stay within 10% of each other up to
+/// degree 69. See `benches/README.md`.
 pub const DENSE_DEGREE_RATIO: usize = 8;
 
 /// Which algorithm builds the table.
