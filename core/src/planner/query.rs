@@ -129,11 +129,16 @@ pub(super) fn plan(
         timing.refine = us(t);
     }
     let t = Instant::now();
-    // The whole path, re-verified segment by segment. Post-processing only ever accepts
-    // certified motions, so this cannot fail unless a stage is wrong; if it does, the raw
-    // path (all of whose motions were certified) is returned instead.
-    stats.motion_checks += path.len() as u32;
-    if !verify(prep, &path) {
+    // A post-processed path is re-verified segment by segment. Post-processing only ever
+    // accepts certified motions, so this cannot fail unless a stage is wrong; if it does,
+    // the raw path is returned instead. The raw path needs no re-check: each of its motions
+    // was certified when it was made (roadmap edges at build time, under the scene hash the
+    // checksummed store verifies; connections, the direct motion and local-planner
+    // extensions during this query).
+    if options.optimize {
+        stats.motion_checks += path.len() as u32;
+    }
+    if options.optimize && !verify(prep, &path) {
         debug_assert!(false, "post-processed path failed re-verification");
         path = raw;
         stats.motion_checks += path.len() as u32;
