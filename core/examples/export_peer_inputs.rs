@@ -1,0 +1,803 @@
+//! Inputs and our own timings for the peer comparison in `bench/peers/` (scipy, OMPL).
+//!
+//! Two subcommands:
+//!
+//! - `export --out DIR [options]` writes, for the paper scene, everything the peers need to
+//!   run on identical inputs, plus our results on them: the Monte-Carlo points (the very
+//!   points our roadmap's Delaunay stage gets, and larger clouds from the same sampler),
+//!   our tetrahedra, roadmap graphs at several node counts with our distance tables, a
+//!   seeded set of start/goal queries with our planner's answers, and random
+//!   configurations with our clearance (to check the peer's collision model against ours).
+//!   Arrays are NPY files, the rest JSON (`meta.json`, `plans_ours.json`).
+//! - `serve --dir DIR` loads those inputs and times ours on demand, one command per line
+//!   on stdin, one JSON line per answer on stdout, so the comparison script can interleave
+//!   our runs with the peer's in one process run (same load on a shared machine):
+//!   `delaunay POINTS THREADS`, `apsp floyd_warshall|dijkstra N THREADS`,
+//!   `plan FIRST COUNT`, `quit`.
+//!
+//! ```text
+//! cargo run --release -p armplan-core --example export_peer_inputs -- export --out bench/peers/results
+//! ```
+
+use armplan_core::all_pairs::{self, Engine, Graph};
+use armplan_core::collision::CollisionChecker;
+use armplan_core::delaunay::Tetrahedralization;
+use armplan_core::math::Real;
+use armplan_core::planner::{Endpoint, PlanOptions, PlanOutcome, PlanStatus, Prepared};
+use armplan_core::roadmap::{self, Roadmap, RoadmapParams};
+use armplan_core::sampling;
+use armplan_core::scene::{Obstacle, Scene};
+use armplan_core::termination::Termination;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+type Error = Box<dyn std::error::Error>;
+
+fn main() -> Result<(), Error> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let Some(command) = args.first() else {
+        return Err(USAGE.into());
+    };
+    let opts = Options::parse(&args[1..])?;
+    match command.as_str() {
+        "export" => export(&opts),
+        "serve" => serve(&opts),
+        _ => Err(USAGE.into()),
+    }
+}
+
+const USAGE: &str = "usage: export_peer_inputs export --out DIR [--samples N] [--seed S] \
+[--delaunay-sizes A,B] [--apsp-sizes A,B] [--queries N] [--query-seed S] [--runs N] \
+[--time-limit SECONDS] [--model-checks N]\n       export_peer_inputs serve --dir DIR";
+
+/// Command-line options (both subcommands; `serve` reads the rest from `meta.json`'s
+/// neighbours, so it needs only `--dir`).
+struct Options {
+    dir: PathBuf,
+    samples: usize,
+    seed: u64,
+    delaunay_sizes: Vec<usize>,
+    apsp_sizes: Vec<usize>,
+    queries: usize,
+    query_seed: u64,
+    runs: usize,
+    time_limit: f64,
+    model_checks: usize,
+}
+
+impl Options {
+    fn parse(args: &[String]) -> Result<Self, Error> {
+        let mut o = Options {
+            dir: PathBuf::from("bench/peers/results"),
+            samples: 2_000,
+            seed: 1,
+            delaunay_sizes: vec![2_000, 20_000, 100_000],
+            apsp_sizes: vec![1_000, 2_000, 4_000],
+            queries: 100,
+            query_seed: 7,
+            runs: 5,
+            time_limit: 1.0,
+            model_checks: 10_000,
+        };
+        let list = |v: &str| -> Result<Vec<usize>, Error> {
+            v.split(',')
+                .filter(|s| !s.is_empty())
+                .map(|s| Ok(s.trim().parse()?))
+                .collect()
+        };
+        let mut it = args.iter();
+        while let Some(flag) = it.next() {
+            let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
+            match flag.as_str() {
+                "--out" | "--dir" => o.dir = PathBuf::from(value),
+                "--samples" => o.samples = value.parse()?,
+                "--seed" => o.seed = value.parse()?,
+                "--delaunay-sizes" => o.delaunay_sizes = list(value)?,
+                "--apsp-sizes" => o.apsp_sizes = list(value)?,
+                "--queries" => o.queries = value.parse()?,
+                "--query-seed" => o.query_seed = value.parse()?,
+                "--runs" => o.runs = value.parse::<usize>()?.max(1),
+                "--time-limit" => o.time_limit = value.parse()?,
+                "--model-checks" => o.model_checks = value.parse()?,
+                _ => return Err(format!("unknown option {flag}\n{USAGE}").into()),
+            }
+        }
+        Ok(o)
+    }
+}
+
+fn paper_scene(samples: usize, seed: u64) -> Scene {
+    Scene::paper(RoadmapParams {
+        samples,
+        seed,
+        ..Default::default()
+    })
+}
+
+fn ms_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
+/// Runs `f` `runs` times and returns the wall times in milliseconds.
+fn time_runs<T>(runs: usize, mut f: impl FnMut() -> T) -> Vec<f64> {
+    (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            std::hint::black_box(f());
+            ms_since(t)
+        })
+        .collect()
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a rayon pool")
+}
+
+// ---------------------------------------------------------------------------------------
+// NPY files (version 1.0, little-endian, C order): the few element types used here.
+
+trait NpyElem: Copy {
+    const DESCR: &'static str;
+    fn put(self, out: &mut Vec<u8>);
+    fn get(bytes: &[u8]) -> Self;
+    const SIZE: usize;
+}
+
+impl NpyElem for f64 {
+    const DESCR: &'static str = "<f8";
+    const SIZE: usize = 8;
+    fn put(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+    fn get(b: &[u8]) -> Self {
+        f64::from_le_bytes(b.try_into().expect("8 bytes"))
+    }
+}
+
+impl NpyElem for f32 {
+    const DESCR: &'static str = "<f4";
+    const SIZE: usize = 4;
+    fn put(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+    fn get(b: &[u8]) -> Self {
+        f32::from_le_bytes(b.try_into().expect("4 bytes"))
+    }
+}
+
+impl NpyElem for u32 {
+    const DESCR: &'static str = "<u4";
+    const SIZE: usize = 4;
+    fn put(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+    fn get(b: &[u8]) -> Self {
+        u32::from_le_bytes(b.try_into().expect("4 bytes"))
+    }
+}
+
+impl NpyElem for u8 {
+    const DESCR: &'static str = "|u1";
+    const SIZE: usize = 1;
+    fn put(self, out: &mut Vec<u8>) {
+        out.push(self);
+    }
+    fn get(b: &[u8]) -> Self {
+        b[0]
+    }
+}
+
+fn write_npy<T: NpyElem>(path: &Path, shape: &[usize], data: &[T]) -> Result<(), Error> {
+    assert_eq!(shape.iter().product::<usize>(), data.len(), "{path:?}");
+    let dims: Vec<String> = shape.iter().map(usize::to_string).collect();
+    let shape_text = if dims.len() == 1 {
+        format!("({},)", dims[0])
+    } else {
+        format!("({})", dims.join(", "))
+    };
+    let mut header = format!(
+        "{{'descr': '{}', 'fortran_order': False, 'shape': {shape_text}, }}",
+        T::DESCR
+    );
+    // Magic (6) + version (2) + length (2) + header, padded with spaces to a multiple of
+    // 64 and ended by a newline.
+    let unpadded = 10 + header.len() + 1;
+    header.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + data.len() * T::SIZE);
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for &x in data {
+        x.put(&mut out);
+    }
+    std::fs::write(path, out)?;
+    Ok(())
+}
+
+/// Reads an NPY file written by [`write_npy`]: returns the shape and the data.
+fn read_npy<T: NpyElem>(path: &Path) -> Result<(Vec<usize>, Vec<T>), Error> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if bytes.len() < 10 || &bytes[..8] != b"\x93NUMPY\x01\x00" {
+        return Err(format!("{}: not an NPY 1.0 file", path.display()).into());
+    }
+    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = std::str::from_utf8(&bytes[10..10 + len])?;
+    if !header.contains(&format!("'descr': '{}'", T::DESCR)) {
+        return Err(format!("{}: expected dtype {}", path.display(), T::DESCR).into());
+    }
+    let open = header.find("'shape': (").ok_or("no shape")? + "'shape': (".len();
+    let close = open + header[open..].find(')').ok_or("bad shape")?;
+    let shape: Vec<usize> = header[open..close]
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(str::parse)
+        .collect::<Result<_, _>>()?;
+    let data: Vec<T> = bytes[10 + len..]
+        .chunks_exact(T::SIZE)
+        .map(T::get)
+        .collect();
+    if data.len() != shape.iter().product::<usize>() {
+        return Err(format!("{}: truncated", path.display()).into());
+    }
+    Ok((shape, data))
+}
+
+// ---------------------------------------------------------------------------------------
+// A minimal JSON writer (the example needs nothing else, so the core gets no serde).
+
+fn json_f(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x}")
+    } else {
+        "null".into()
+    }
+}
+
+fn json_list<T>(v: &[T], f: impl Fn(&T) -> String) -> String {
+    let items: Vec<String> = v.iter().map(f).collect();
+    format!("[{}]", items.join(","))
+}
+
+fn json_floats(v: &[f64]) -> String {
+    json_list(v, |x| json_f(*x))
+}
+
+/// A JSON object from `(key, already-encoded value)` pairs.
+fn json_obj(fields: &[(&str, String)]) -> String {
+    let items: Vec<String> = fields.iter().map(|(k, v)| format!("\"{k}\":{v}")).collect();
+    format!("{{{}}}", items.join(","))
+}
+
+fn json_str(s: &str) -> String {
+    format!("\"{}\"", s.replace('\\', "\\\\").replace('"', "\\\""))
+}
+
+// ---------------------------------------------------------------------------------------
+// Inputs shared by `export` and `serve`.
+
+/// The seeded query set: `count` uniform pairs (two random valid configurations), then
+/// `count` hard pairs (the same, kept only when the straight joint motion is invalid).
+fn queries(checker: &CollisionChecker, count: usize, seed: u64) -> Vec<(Vec<Real>, Vec<Real>)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut random = || loop {
+        let q: Vec<Real> = checker
+            .robot()
+            .joints()
+            .iter()
+            .map(|j| rng.random_range(j.min..=j.max))
+            .collect();
+        if checker.is_valid(&q) {
+            return q;
+        }
+    };
+    let mut out = Vec::with_capacity(2 * count);
+    while out.len() < count {
+        out.push((random(), random()));
+    }
+    while out.len() < 2 * count {
+        let (a, b) = (random(), random());
+        if !checker.check_motion(&a, &b) {
+            out.push((a, b));
+        }
+    }
+    out
+}
+
+/// A roadmap graph of exactly `n` nodes: a roadmap of the paper scene whose node count
+/// reaches `n`, cut to its first `n` nodes (nodes are point-major, so this drops the last
+/// few points) and the edges among them.
+fn graph_of_size(checker: &CollisionChecker, n: usize, seed: u64) -> (usize, Vec<(u32, u32, f32)>) {
+    let mut samples = (n / 2 + n / 50 + 8).max(8);
+    loop {
+        let params = RoadmapParams {
+            samples,
+            seed,
+            ..Default::default()
+        };
+        let rm = roadmap::build(checker, &params, &Termination::never()).expect("roadmap");
+        if rm.node_count() >= n {
+            let edges = rm
+                .edges()
+                .iter()
+                .copied()
+                .filter(|&(a, b, _)| (a as usize) < n && (b as usize) < n)
+                .collect();
+            return (samples, edges);
+        }
+        samples += samples / 10 + 1;
+    }
+}
+
+fn outcome_json(i: usize, kind: &str, out: &PlanOutcome, wall_us: f64) -> String {
+    let status = match &out.status {
+        PlanStatus::Found => "found".to_string(),
+        PlanStatus::NoPath => "no_path".to_string(),
+        PlanStatus::InvalidStart(e) => format!("invalid_start: {e}"),
+        PlanStatus::InvalidGoal(e) => format!("invalid_goal: {e}"),
+    };
+    let mut fields = vec![
+        ("i", i.to_string()),
+        ("kind", json_str(kind)),
+        ("status", json_str(&status)),
+        ("found", (out.path.is_some()).to_string()),
+        (
+            "method",
+            out.method.map_or("null".into(), |m| json_str(m.name())),
+        ),
+        ("time_us", json_f(out.timing.total)),
+        ("wall_us", json_f(wall_us)),
+        ("timed_out", out.stats.timed_out.to_string()),
+    ];
+    if let Some(p) = &out.path {
+        fields.push(("cartesian_length", json_f(p.cartesian_length)));
+        fields.push(("joint_length", json_f(p.joint_length)));
+        fields.push(("max_joint_step", json_f(p.max_joint_step)));
+        let waypoints: Vec<String> = (0..p.len()).map(|k| json_floats(p.waypoint(k))).collect();
+        fields.push(("waypoints", format!("[{}]", waypoints.join(","))));
+    }
+    json_obj(&fields)
+}
+
+fn plan_all(
+    prep: &Prepared,
+    qs: &[(Vec<Real>, Vec<Real>)],
+    time_limit: f64,
+) -> Vec<(PlanOutcome, f64)> {
+    let options = PlanOptions::default();
+    qs.iter()
+        .map(|(a, b)| {
+            let term = Termination::after(Duration::from_secs_f64(time_limit));
+            let t = Instant::now();
+            let out = prep.plan(
+                &Endpoint::Joints(a.clone()),
+                &Endpoint::Joints(b.clone()),
+                &options,
+                &term,
+            );
+            (out, t.elapsed().as_secs_f64() * 1e6)
+        })
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------
+// export
+
+fn export(o: &Options) -> Result<(), Error> {
+    let t_all = Instant::now();
+    std::fs::create_dir_all(&o.dir)?;
+    let dir = &o.dir;
+    let scene = paper_scene(o.samples, o.seed);
+    let checker = scene.checker()?;
+    let robot = checker.robot().clone();
+    let dof = robot.dof();
+    let threads = rayon::current_num_threads();
+    eprintln!(
+        "export: paper scene, {} samples, seed {}",
+        o.samples, o.seed
+    );
+
+    // The roadmap and planner first: its sampler call is the one the Delaunay points
+    // repeat, and the assertion below proves it.
+    let t = Instant::now();
+    let prep = Prepared::build(scene.clone(), &Termination::never())?;
+    let prepare_ms = ms_since(t);
+    let rm: &Roadmap = prep.roadmap();
+    let st = rm.stats();
+    eprintln!(
+        "export: roadmap {} points, {} nodes, {} edges in {prepare_ms:.0} ms",
+        st.points, st.nodes, st.kept_edges
+    );
+
+    // Monte-Carlo points and our Delaunay on them.
+    let mut delaunay = Vec::new();
+    let mut sizes = o.delaunay_sizes.clone();
+    if !sizes.contains(&o.samples) {
+        sizes.insert(0, o.samples);
+    }
+    for &count in &sizes {
+        let max_attempts = (count * armplan_core::defaults::ATTEMPTS_PER_SAMPLE) as u64;
+        let s = sampling::sample(&checker, count, o.seed, max_attempts, &Termination::never())?;
+        if count == o.samples {
+            assert_eq!(s.points, rm.points(), "the roadmap's Delaunay input");
+        }
+        let flat: Vec<f64> = s.points.iter().flatten().copied().collect();
+        let file = format!("points_{count}.npy");
+        write_npy(&dir.join(&file), &[count, 3], &flat)?;
+        let tet = Tetrahedralization::new(&s.points)?;
+        let tets_file = format!("tets_{count}.npy");
+        let tets: Vec<u32> = tet.tetrahedra().iter().flatten().copied().collect();
+        write_npy(&dir.join(&tets_file), &[tets.len() / 4, 4], &tets)?;
+        let runs = time_runs(o.runs, || Tetrahedralization::new(&s.points));
+        let single = pool(1).install(|| time_runs(o.runs, || Tetrahedralization::new(&s.points)));
+        eprintln!(
+            "export: delaunay {count} points: {} tets, median {:.1} ms",
+            tet.tetrahedra().len(),
+            median(&runs)
+        );
+        delaunay.push(json_obj(&[
+            ("points", count.to_string()),
+            ("file", json_str(&file)),
+            ("tets_file", json_str(&tets_file)),
+            ("tets", tet.tetrahedra().len().to_string()),
+            ("duplicates", tet.duplicate_count().to_string()),
+            ("sample_attempts", s.attempts.to_string()),
+            ("ms_runs", json_floats(&runs)),
+            ("ms_median", json_f(median(&runs))),
+            ("ms_runs_1thread", json_floats(&single)),
+            ("ms_median_1thread", json_f(median(&single))),
+        ]));
+    }
+
+    // The planner's roadmap graph, for the FK check and the record.
+    let n = rm.node_count();
+    let configs: Vec<f64> = (0..n).flat_map(|k| rm.node_config(k).to_vec()).collect();
+    let positions: Vec<f64> = (0..n).flat_map(|k| rm.node_position(k)).collect();
+    write_npy(&dir.join("roadmap_configs.npy"), &[n, dof], &configs)?;
+    write_npy(&dir.join("roadmap_positions.npy"), &[n, 3], &positions)?;
+    let (e, w) = split_edges(rm.edges());
+    write_npy(&dir.join("roadmap_edges.npy"), &[w.len(), 2], &e)?;
+    write_npy(&dir.join("roadmap_weights.npy"), &[w.len()], &w)?;
+
+    // All-pairs graphs of exact sizes, our tables and timings.
+    let mut apsp = Vec::new();
+    for &size in &o.apsp_sizes {
+        let (samples, edges) = graph_of_size(&checker, size, o.seed);
+        let graph = Graph::from_edges(size, &edges)?;
+        let term = Termination::never();
+        let fw = all_pairs::compute(&graph, Engine::FloydWarshall, &term)?;
+        let dj = all_pairs::compute(&graph, Engine::Dijkstra, &term)?;
+        let (mut max_abs, mut reach_mismatch, mut reachable) = (0.0f64, 0usize, 0usize);
+        for (&a, &b) in fw.dist_slice().iter().zip(dj.dist_slice()) {
+            if a.is_finite() != b.is_finite() {
+                reach_mismatch += 1;
+            } else if a.is_finite() {
+                reachable += 1;
+                max_abs = max_abs.max((a as f64 - b as f64).abs());
+            }
+        }
+        let (e, w) = split_edges(&edges);
+        let (fe, fw_, fd) = (
+            format!("graph_{size}_edges.npy"),
+            format!("graph_{size}_weights.npy"),
+            format!("graph_{size}_dist.npy"),
+        );
+        write_npy(&dir.join(&fe), &[w.len(), 2], &e)?;
+        write_npy(&dir.join(&fw_), &[w.len()], &w)?;
+        write_npy(&dir.join(&fd), &[size, size], dj.dist_slice())?;
+        let fw_runs = time_runs(o.runs, || {
+            all_pairs::compute(&graph, Engine::FloydWarshall, &term)
+        });
+        let dj_runs = time_runs(o.runs, || {
+            all_pairs::compute(&graph, Engine::Dijkstra, &term)
+        });
+        eprintln!(
+            "export: graph n={size} ({} edges, from {samples} samples): FW {:.1} ms, Dijkstra {:.1} ms",
+            graph.edge_count(),
+            median(&fw_runs),
+            median(&dj_runs)
+        );
+        apsp.push(json_obj(&[
+            ("n", size.to_string()),
+            ("edges", graph.edge_count().to_string()),
+            ("roadmap_samples", samples.to_string()),
+            ("edges_file", json_str(&fe)),
+            ("weights_file", json_str(&fw_)),
+            ("dist_file", json_str(&fd)),
+            ("auto_engine", json_str(Engine::Auto.resolve(&graph).name())),
+            ("reachable_pairs", reachable.to_string()),
+            ("fw_vs_dijkstra_max_abs", json_f(max_abs)),
+            ("fw_vs_dijkstra_reach_mismatch", reach_mismatch.to_string()),
+            ("fw_ms_runs", json_floats(&fw_runs)),
+            ("fw_ms_median", json_f(median(&fw_runs))),
+            ("dijkstra_ms_runs", json_floats(&dj_runs)),
+            ("dijkstra_ms_median", json_f(median(&dj_runs))),
+        ]));
+    }
+
+    // Queries and our planner's answers (one warm-up pass, then the recorded pass).
+    let qs = queries(&checker, o.queries, o.query_seed);
+    let flat: Vec<f64> = qs
+        .iter()
+        .flat_map(|(a, b)| a.iter().chain(b).copied())
+        .collect();
+    write_npy(&dir.join("queries.npy"), &[qs.len(), 2, dof], &flat)?;
+    let _ = plan_all(&prep, &qs, o.time_limit);
+    let results = plan_all(&prep, &qs, o.time_limit);
+    let mut plans = String::from("[\n");
+    for (i, (out, wall)) in results.iter().enumerate() {
+        let kind = if i < o.queries { "uniform" } else { "hard" };
+        let sep = if i + 1 < results.len() { ",\n" } else { "\n" };
+        let _ = write!(plans, "{}{sep}", outcome_json(i, kind, out, *wall));
+    }
+    plans.push_str("]\n");
+    std::fs::write(dir.join("plans_ours.json"), plans)?;
+    let found = results.iter().filter(|(r, _)| r.path.is_some()).count();
+    eprintln!("export: {} queries, {found} found", qs.len());
+
+    // The collision model check: random configurations (most far from the box) and
+    // configurations along the straight motions of the hard queries (through it).
+    let mut rng = ChaCha8Rng::seed_from_u64(o.query_seed ^ 0x5eed);
+    let mut model_q: Vec<f64> = Vec::with_capacity(o.model_checks * dof);
+    let half = o.model_checks / 2;
+    for _ in 0..half {
+        for j in robot.joints() {
+            model_q.push(rng.random_range(j.min..=j.max));
+        }
+    }
+    let hard = &qs[o.queries..];
+    let mut k = 0;
+    while model_q.len() < o.model_checks * dof && !hard.is_empty() {
+        let (a, b) = &hard[k % hard.len()];
+        let s: f64 = rng.random_range(0.0..1.0);
+        model_q.extend(a.iter().zip(b).map(|(x, y)| x + s * (y - x)));
+        k += 1;
+    }
+    let count = model_q.len() / dof;
+    let clearance: Vec<f64> = model_q
+        .chunks_exact(dof)
+        .map(|q| checker.clearance(q))
+        .collect();
+    let valid: Vec<u8> = model_q
+        .chunks_exact(dof)
+        .map(|q| checker.is_valid(q) as u8)
+        .collect();
+    write_npy(&dir.join("model_configs.npy"), &[count, dof], &model_q)?;
+    write_npy(&dir.join("model_clearance.npy"), &[count], &clearance)?;
+    write_npy(&dir.join("model_valid.npy"), &[count], &valid)?;
+
+    // meta.json
+    let joints = json_list(robot.joints(), |j| {
+        json_obj(&[
+            ("alpha", json_f(j.alpha)),
+            ("a", json_f(j.a)),
+            ("d", json_f(j.d)),
+            ("theta_offset", json_f(j.theta_offset)),
+            ("min", json_f(j.min)),
+            ("max", json_f(j.max)),
+        ])
+    });
+    let obstacles = json_list(scene.obstacles(), |ob| match ob {
+        Obstacle::Box {
+            center,
+            size,
+            rotation,
+        } => json_obj(&[
+            ("type", json_str("box")),
+            ("center", json_floats(center)),
+            ("size", json_floats(size)),
+            ("rotation", json_floats(rotation)),
+        ]),
+        other => json_obj(&[("type", json_str(&format!("{other:?}")))]),
+    });
+    let t = &st.timing_ms;
+    let meta = json_obj(&[
+        (
+            "scene",
+            json_obj(&[
+                ("name", json_str("paper")),
+                ("samples", o.samples.to_string()),
+                ("seed", o.seed.to_string()),
+                ("margin", json_f(checker.margin())),
+                ("convention", json_str(&format!("{:?}", robot.convention()))),
+                ("joints", joints),
+                ("link_radii", json_floats(robot.link_radii())),
+                ("obstacles", obstacles),
+                ("trace_step", json_f(armplan_core::defaults::TRACE_STEP)),
+            ]),
+        ),
+        ("threads", threads.to_string()),
+        ("runs", o.runs.to_string()),
+        ("delaunay", format!("[{}]", delaunay.join(","))),
+        (
+            "roadmap",
+            json_obj(&[
+                ("points", st.points.to_string()),
+                ("nodes", st.nodes.to_string()),
+                ("edges", st.kept_edges.to_string()),
+                ("components", st.components.to_string()),
+                ("largest_component", st.largest_component.to_string()),
+                ("engine", json_str(st.engine)),
+                ("prepare_ms", json_f(prepare_ms)),
+                (
+                    "stage_ms",
+                    json_obj(&[
+                        ("sampling", json_f(t.sampling)),
+                        ("delaunay", json_f(t.delaunay)),
+                        ("continuation", json_f(t.continuation)),
+                        ("edges", json_f(t.edges)),
+                        ("tables", json_f(t.tables)),
+                        ("total", json_f(t.total)),
+                    ]),
+                ),
+            ]),
+        ),
+        ("apsp", format!("[{}]", apsp.join(","))),
+        (
+            "queries",
+            json_obj(&[
+                ("file", json_str("queries.npy")),
+                ("per_kind", o.queries.to_string()),
+                ("seed", o.query_seed.to_string()),
+                ("time_limit_s", json_f(o.time_limit)),
+                ("plans_file", json_str("plans_ours.json")),
+            ]),
+        ),
+        (
+            "model_check",
+            json_obj(&[
+                ("configs_file", json_str("model_configs.npy")),
+                ("clearance_file", json_str("model_clearance.npy")),
+                ("valid_file", json_str("model_valid.npy")),
+            ]),
+        ),
+        ("export_s", json_f(t_all.elapsed().as_secs_f64())),
+    ]);
+    std::fs::write(dir.join("meta.json"), meta + "\n")?;
+    eprintln!(
+        "export: wrote {} in {:.1} s",
+        dir.display(),
+        t_all.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn split_edges(edges: &[(u32, u32, f32)]) -> (Vec<u32>, Vec<f32>) {
+    let ends = edges.iter().flat_map(|&(a, b, _)| [a, b]).collect();
+    let weights = edges.iter().map(|e| e.2).collect();
+    (ends, weights)
+}
+
+// ---------------------------------------------------------------------------------------
+// serve
+
+fn serve(o: &Options) -> Result<(), Error> {
+    let dir = &o.dir;
+    let meta = std::fs::read_to_string(dir.join("meta.json"))?;
+    // The few scalars serve needs, read back from our own meta.json.
+    let scalar = |key: &str| -> Result<f64, Error> {
+        let at = meta
+            .find(&format!("\"{key}\":"))
+            .ok_or_else(|| format!("meta.json has no {key}"))?
+            + key.len()
+            + 3;
+        let end = meta[at..]
+            .find([',', '}'])
+            .map(|e| at + e)
+            .ok_or("bad meta.json")?;
+        Ok(meta[at..end].trim().parse()?)
+    };
+    let samples = scalar("samples")? as usize;
+    let seed = scalar("seed")? as u64;
+    let time_limit = scalar("time_limit_s")?;
+    let prep = Prepared::build(paper_scene(samples, seed), &Termination::never())?;
+    let (qshape, qflat) = read_npy::<f64>(&dir.join("queries.npy"))?;
+    let dof = qshape[2];
+    let qs: Vec<(Vec<Real>, Vec<Real>)> = qflat
+        .chunks_exact(2 * dof)
+        .map(|c| (c[..dof].to_vec(), c[dof..].to_vec()))
+        .collect();
+    let mut points: HashMap<usize, Vec<[f64; 3]>> = HashMap::new();
+    let mut graphs: HashMap<usize, Graph> = HashMap::new();
+    let mut pools: HashMap<usize, rayon::ThreadPool> = HashMap::new();
+
+    let stdin = std::io::stdin();
+    let mut stdout = std::io::stdout().lock();
+    writeln!(stdout, "{}", json_obj(&[("ready", "true".into())]))?;
+    stdout.flush()?;
+    for line in stdin.lock().lines() {
+        let line = line?;
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let answer = match words.as_slice() {
+            ["quit"] => break,
+            ["delaunay", count, threads] => {
+                let count: usize = count.parse()?;
+                let pts = match points.entry(count) {
+                    std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+                    std::collections::hash_map::Entry::Vacant(e) => {
+                        let (_, flat) = read_npy::<f64>(&dir.join(format!("points_{count}.npy")))?;
+                        e.insert(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+                    }
+                };
+                let pool = pools
+                    .entry(threads.parse()?)
+                    .or_insert_with_key(|&k| pool(k));
+                let t = Instant::now();
+                let tet = pool.install(|| Tetrahedralization::new(pts))?;
+                let ms = ms_since(t);
+                json_obj(&[
+                    ("ms", json_f(ms)),
+                    ("tets", tet.tetrahedra().len().to_string()),
+                ])
+            }
+            ["apsp", engine, n, threads] => {
+                let n: usize = n.parse()?;
+                let engine = Engine::from_name(engine).ok_or("unknown engine")?;
+                let graph = match graphs.entry(n) {
+                    std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+                    std::collections::hash_map::Entry::Vacant(e) => {
+                        let (_, ends) = read_npy::<u32>(&dir.join(format!("graph_{n}_edges.npy")))?;
+                        let (_, w) = read_npy::<f32>(&dir.join(format!("graph_{n}_weights.npy")))?;
+                        let edges: Vec<(u32, u32, f32)> = ends
+                            .chunks_exact(2)
+                            .zip(w)
+                            .map(|(e, w)| (e[0], e[1], w))
+                            .collect();
+                        e.insert(Graph::from_edges(n, &edges)?)
+                    }
+                };
+                let pool = pools
+                    .entry(threads.parse()?)
+                    .or_insert_with_key(|&k| pool(k));
+                let t = Instant::now();
+                let table =
+                    pool.install(|| all_pairs::compute(graph, engine, &Termination::never()))?;
+                let ms = ms_since(t);
+                drop(table);
+                json_obj(&[("ms", json_f(ms))])
+            }
+            ["plan", first, count] => {
+                let first: usize = first.parse()?;
+                let end = (first + count.parse::<usize>()?).min(qs.len());
+                let results = plan_all(&prep, &qs[first..end], time_limit);
+                let us: Vec<f64> = results.iter().map(|(r, _)| r.timing.total).collect();
+                let wall: Vec<f64> = results.iter().map(|(_, w)| *w).collect();
+                let found: Vec<String> = results
+                    .iter()
+                    .map(|(r, _)| r.path.is_some().to_string())
+                    .collect();
+                json_obj(&[
+                    ("time_us", json_floats(&us)),
+                    ("wall_us", json_floats(&wall)),
+                    ("found", format!("[{}]", found.join(","))),
+                ])
+            }
+            _ => json_obj(&[("error", json_str(&format!("unknown command: {line}")))]),
+        };
+        writeln!(stdout, "{answer}")?;
+        stdout.flush()?;
+    }
+    Ok(())
+}
