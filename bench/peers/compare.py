@@ -282,6 +282,8 @@ def compare_planners(ours, arm, res, meta, args):
     shared = ompl_planners.SharedPRM(arm, MOTION_RESOLUTION, args.prm_grow,
                                      (queries[0, 0], queries[0, 1]))
     log(f"planners: shared PRM grown {shared.build_s:.1f} s, {shared.milestones} milestones")
+    native_ns = ours.ask("validity 5")["ns_per_state"]
+    log(f"planners: our state check costs {native_ns:.0f} ns")
     records = {name: [] for name in PLANNERS}
     for first in range(0, len(queries), args.chunk):
         count = min(args.chunk, len(queries) - first)
@@ -314,7 +316,8 @@ def compare_planners(ours, arm, res, meta, args):
                 rec.update(cartesian_length=cart, joint_length=joint, max_joint_step=step,
                            waypoint_count=len(rec["waypoints"]),
                            recheck_ok=arm.path_valid(rec["waypoints"], RECHECK_RESOLUTION))
-    return {"records": records, "shared_prm_build_s": shared.build_s,
+    return {"records": records, "native_check_ns": native_ns,
+            "shared_prm_build_s": shared.build_s,
             "shared_prm_milestones_start": shared.milestones,
             "shared_prm_milestones_end": records["PRM shared"][-1].get("milestones"),
             "ours_prepare_ms": meta["roadmap"]["prepare_ms"]}
@@ -335,12 +338,20 @@ def planner_summary(planners):
             times = [r["time_s"] * 1e3 for r in recs]
             solved = [r for r in recs if r["found"]]
             check = [r.get("check_s", 0.0) for r in recs]
+            solve = [r.get("solve_s", r["time_s"]) * 1e3 for r in recs]
+            own = [(r["time_s"] - r.get("check_s", 0.0)) * 1e3 for r in recs]
+            native = [o + r.get("checked_states", 0) * planners["native_check_ns"] * 1e-6
+                      for o, r in zip(own, recs)]
             stats[n] = {
                 "queries": count,
                 "success": len(solved) / count if count else float("nan"),
                 "median_ms": median(times),
                 "mean_ms": float(np.mean(times)) if times else float("nan"),
                 "p90_ms": float(np.percentile(times, 90)) if times else float("nan"),
+                "solve_median_ms": median(solve),
+                "own_median_ms": median(own),
+                "native_median_ms": median(native),
+                "checked_states_median": median([r.get("checked_states", 0) for r in recs]),
                 "collision_share": (sum(check) / (sum(times) * 1e-3)) if n != "ours" else None,
                 "common": len(common),
                 "cartesian_cm": float(np.mean([recs[k]["cartesian_length"] for k in common]))
@@ -353,6 +364,8 @@ def planner_summary(planners):
             s = stats[n]
             o = stats["ours"]
             s["time_ratio"] = ratio(o["median_ms"], s["median_ms"])
+            s["own_time_ratio"] = ratio(o["median_ms"], s["own_median_ms"])
+            s["native_time_ratio"] = ratio(o["median_ms"], s["native_median_ms"])
             s["cartesian_ratio"] = ratio(o["cartesian_cm"], s["cartesian_cm"])
             s["joint_ratio"] = ratio(o["joint_rad"], s["joint_rad"])
             s["success_ratio"] = ratio(o["success"], s["success"])
@@ -468,20 +481,24 @@ def render_tables(report):
         lines += [
             f"**{block['kind']}** ({s['ours']['queries']} queries, {s['ours']['common']} solved by all)",
             "",
-            "| planner | success | median ms | mean ms | p90 ms | time in Python collision checks "
-            "| Cartesian cm | joint rad | dense re-check failures | time ratio | Cartesian ratio "
-            "| joint ratio |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|",
+            "| planner | success | median ms | p90 ms | median ms, solve only | states "
+            "checked (median) | median ms, checks at our cost | Cartesian cm | joint rad "
+            "| dense re-check failures | time ratio | time ratio, checks at our cost "
+            "| Cartesian ratio | joint ratio |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for n in PLANNERS:
             r = s[n]
-            share = "-" if r["collision_share"] is None else f"{100 * r['collision_share']:.0f}%"
+            peer = n != "ours"
             lines.append(
                 f"| {n} | {100 * r['success']:.0f}% | {fmt(r['median_ms'], 2)} | "
-                f"{fmt(r['mean_ms'], 2)} | {fmt(r['p90_ms'], 2)} | {share} | "
+                f"{fmt(r['p90_ms'], 2)} | {fmt(r['solve_median_ms'], 2)} | "
+                f"{fmt(r['checked_states_median'], 0) if peer else '-'} | "
+                f"{fmt(r['native_median_ms'], 2) if peer else '-'} | "
                 f"{fmt(r['cartesian_cm'])} | {fmt(r['joint_rad'], 2)} | {r['recheck_failures']} | "
-                f"{fmt_ratio(r['time_ratio'])} | {fmt_ratio(r['cartesian_ratio'])} | "
-                f"{fmt_ratio(r['joint_ratio'])} |")
+                f"{fmt_ratio(r['time_ratio'])} | "
+                f"{fmt_ratio(r['native_time_ratio']) if peer else '-'} | "
+                f"{fmt_ratio(r['cartesian_ratio'])} | {fmt_ratio(r['joint_ratio'])} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 
@@ -529,6 +546,11 @@ def plot(report, path):
     for k, n in enumerate(PLANNERS):
         ax.bar(x + (k - 1.5) * 0.2, [blocks[kind][n]["median_ms"] for kind in ("uniform", "hard")],
                0.2, label=n, color=colors[k])
+        if n != "ours":
+            ax.scatter(x + (k - 1.5) * 0.2,
+                       [blocks[kind][n]["native_median_ms"] for kind in ("uniform", "hard")],
+                       marker="_", s=300, color="black", zorder=3,
+                       label="OMPL without Python checks" if k == 1 else None)
     ax.set_xticks(x, ["uniform queries", "hard queries"])
     ax.set_yscale("log")
     ax.set_ylabel("ms per query (median, incl. simplification)")

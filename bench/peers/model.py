@@ -49,6 +49,8 @@ class Arm:
             for i in range(self.dof)
         ]
         self._boxes = [(tuple(map(float, c)), tuple(map(float, h))) for c, h in self.boxes]
+        # Configurations evaluated by valid() and is_valid_one(), for cost accounting.
+        self.evaluated = 0
 
     # ---------------------------------------------------------------- vectorised
 
@@ -96,6 +98,7 @@ class Arm:
         """Validity per configuration (clearance > 0), with a broad phase: only segments
         whose bounding box grown by the radius meets a box get the exact distance."""
         frames = self.origins(q)
+        self.evaluated += frames.shape[0]
         ok = np.ones(frames.shape[0], dtype=bool)
         for i in range(self.dof):
             a, b = frames[:, i], frames[:, i + 1]
@@ -159,6 +162,7 @@ class Arm:
 
     def is_valid_one(self, q):
         """Scalar validity of one configuration (a sequence of floats)."""
+        self.evaluated += 1
         # Rotation rows r0..r2 and position p of the current frame, plain floats.
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
         px = py = pz = 0.0

@@ -98,6 +98,7 @@ class Problem:
         """Plans one query; returns a dict with success, times and the waypoints."""
         self.set_query(start, goal)
         check0 = self.callbacks.seconds
+        states0 = self.arm.evaluated
         t0 = time.perf_counter()
         self.ss.solve(time_limit)
         t1 = time.perf_counter()
@@ -111,6 +112,7 @@ class Problem:
             "simplify_s": t2 - t1,
             "time_s": t2 - t0,
             "check_s": self.callbacks.seconds - check0,
+            "checked_states": self.arm.evaluated - states0,
         }
         if exact:
             path = self.ss.getSolutionPath()

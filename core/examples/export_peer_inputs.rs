@@ -13,7 +13,7 @@
 //!   on stdin, one JSON line per answer on stdout, so the comparison script can interleave
 //!   our runs with the peer's in one process run (same load on a shared machine):
 //!   `delaunay POINTS THREADS`, `apsp floyd_warshall|dijkstra N THREADS`,
-//!   `plan FIRST COUNT`, `quit`.
+//!   `plan FIRST COUNT`, `validity ROUNDS` (our cost per state check), `quit`.
 //!
 //! ```text
 //! cargo run --release -p armplan-core --example export_peer_inputs -- export --out bench/peers/results
@@ -777,6 +777,18 @@ fn serve(o: &Options) -> Result<(), Error> {
                 let ms = ms_since(t);
                 drop(table);
                 json_obj(&[("ms", json_f(ms))])
+            }
+            ["validity", rounds] => {
+                // The cost of one state check of ours (FK + capsules vs box), per state.
+                let (_, flat) = read_npy::<f64>(&dir.join("model_configs.npy"))?;
+                let checker = prep.checker();
+                let runs = time_runs(rounds.parse::<usize>()?.max(1), || {
+                    flat.chunks_exact(dof)
+                        .filter(|q| checker.is_valid(q))
+                        .count()
+                });
+                let per_state_ns = median(&runs) * 1e6 / (flat.len() / dof) as f64;
+                json_obj(&[("ns_per_state", json_f(per_state_ns))])
             }
             ["plan", first, count] => {
                 let first: usize = first.parse()?;
