@@ -55,6 +55,8 @@ def parse_args():
     p.add_argument("--publish", action="store_true",
                    help="also write bench/peers/peers.png and RESULTS.md's tables")
     p.add_argument("--command", default="", help="the command line to record")
+    p.add_argument("--render-only", action="store_true",
+                   help="only re-render tables and plot from the results' summary.json")
     return p.parse_args()
 
 
@@ -222,7 +224,8 @@ def compare_apsp(ours, res, meta, rounds):
         n = entry["n"]
         graph = load_graph(res, entry)
         ours_dist = np.load(os.path.join(res, entry["dist_file"]))
-        k = rounds if n <= 2000 else min(rounds, 3)
+        # scipy's Floyd-Warshall takes minutes at n = 4,000 here: two rounds there.
+        k = rounds if n <= 2000 else min(rounds, 2)
         times = {key: [] for key in ("fw", "fw1", "sfw", "dj", "dj1", "sdj")}
         checks = {}
         ours.ask(f"apsp dijkstra {n} 2")  # warm-up (file load)
@@ -358,7 +361,10 @@ def planner_summary(planners):
                 if common else float("nan"),
                 "joint_rad": float(np.mean([recs[k]["joint_length"] for k in common]))
                 if common else float("nan"),
+                "solved": len(solved),
                 "recheck_failures": sum(1 for r in solved if not r["recheck_ok"]),
+                "max_penetration_cm": max([r["penetration_cm"] for r in solved
+                                           if "penetration_cm" in r], default=0.0),
             }
         for n in PLANNERS:
             s = stats[n]
@@ -483,19 +489,22 @@ def render_tables(report):
             "",
             "| planner | success | median ms | p90 ms | median ms, solve only | states "
             "checked (median) | median ms, checks at our cost | Cartesian cm | joint rad "
-            "| dense re-check failures | time ratio | time ratio, checks at our cost "
+            "| dense re-check failures (paths in collision) | time ratio | time ratio, checks at our cost "
             "| Cartesian ratio | joint ratio |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for n in PLANNERS:
             r = s[n]
             peer = n != "ours"
+            failures = str(r["recheck_failures"])
+            if r["recheck_failures"]:
+                failures += f" (deepest {10 * r['max_penetration_cm']:.3f} mm)"
             lines.append(
-                f"| {n} | {100 * r['success']:.0f}% | {fmt(r['median_ms'], 2)} | "
+                f"| {n} | {r['solved']}/{r['queries']} | {fmt(r['median_ms'], 2)} | "
                 f"{fmt(r['p90_ms'], 2)} | {fmt(r['solve_median_ms'], 2)} | "
                 f"{fmt(r['checked_states_median'], 0) if peer else '-'} | "
                 f"{fmt(r['native_median_ms'], 2) if peer else '-'} | "
-                f"{fmt(r['cartesian_cm'])} | {fmt(r['joint_rad'], 2)} | {r['recheck_failures']} | "
+                f"{fmt(r['cartesian_cm'])} | {fmt(r['joint_rad'], 2)} | {failures} | "
                 f"{fmt_ratio(r['time_ratio'])} | "
                 f"{fmt_ratio(r['native_time_ratio']) if peer else '-'} | "
                 f"{fmt_ratio(r['cartesian_ratio'])} | {fmt_ratio(r['joint_ratio'])} |")
@@ -550,7 +559,7 @@ def plot(report, path):
             ax.scatter(x + (k - 1.5) * 0.2,
                        [blocks[kind][n]["native_median_ms"] for kind in ("uniform", "hard")],
                        marker="_", s=300, color="black", zorder=3,
-                       label="OMPL without Python checks" if k == 1 else None)
+                       label="OMPL, checks at our per-state cost" if k == 1 else None)
     ax.set_xticks(x, ["uniform queries", "hard queries"])
     ax.set_yscale("log")
     ax.set_ylabel("ms per query (median, incl. simplification)")
@@ -590,6 +599,10 @@ def publish(tables, results_md):
 def main():
     args = parse_args()
     res = args.results
+    if args.render_only:
+        with open(os.path.join(res, "summary.json")) as f:
+            render(json.load(f), res, args.publish)
+        return
     meta = json.load(open(os.path.join(res, "meta.json")))
     arm = Arm(meta["scene"])
     t0 = time.perf_counter()
@@ -608,15 +621,37 @@ def main():
     report["compare_s"] = time.perf_counter() - t0
     with open(os.path.join(res, "summary.json"), "w") as f:
         json.dump(report, f, indent=1, default=float)
+    render(report, res, args.publish)
+    log(f"compare: done in {report['compare_s']:.0f} s; results in {res}")
+
+
+def add_penetrations(report):
+    """For each path that failed the dense re-check, the deepest penetration found at a
+    finer step (0.0005 rad), in cm."""
+    arm = Arm(report["meta"]["scene"])
+    for recs in report["planners"]["records"].values():
+        for rec in recs:
+            if rec["found"] and not rec["recheck_ok"] and "penetration_cm" not in rec:
+                w = np.asarray(rec["waypoints"])
+                worst = np.inf
+                for qa, qb in zip(w[:-1], w[1:]):
+                    n = max(1, int(np.ceil(np.abs(qb - qa).max() / 0.0005)))
+                    worst = min(worst, float(arm.clearance(qa + np.outer(np.arange(n + 1) / n,
+                                                                          qb - qa)).min()))
+                rec["penetration_cm"] = max(0.0, -worst)
+
+
+def render(report, res, publish_too):
+    add_penetrations(report)
+    report["planner_summary"] = planner_summary(report["planners"])
     tables = render_tables(report)
     with open(os.path.join(res, "tables.md"), "w") as f:
         f.write(tables)
     plot(report, os.path.join(res, "peers.png"))
-    if args.publish:
+    if publish_too:
         plot(report, os.path.join(HERE, "peers.png"))
         publish(tables, os.path.join(HERE, "RESULTS.md"))
     print(tables)
-    log(f"compare: done in {report['compare_s']:.0f} s; results in {res}")
 
 
 if __name__ == "__main__":

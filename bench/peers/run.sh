@@ -8,8 +8,8 @@
 #                                in the results directory, nothing in the tree changes
 #
 # Needs cargo and python3 (3.11: PyPI's ompl 2.0.1 wheel is cp311) with venv; the Python
-# packages are installed into target/peers-venv. Raw results go to bench/peers/results/
-# (git-ignored), or to $PEERS_RESULTS.
+# packages are installed into target/peers-venv. Raw results go to
+# bench/peers/results/{full,quick}/ (git-ignored), or to $PEERS_RESULTS.
 set -euo pipefail
 
 mode=full
@@ -21,10 +21,7 @@ esac
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$root"
-results="${PEERS_RESULTS:-$root/bench/peers/results}"
-if [ "$mode" = quick ]; then
-  results="${PEERS_RESULTS:-$root/bench/peers/results/quick}"
-fi
+results="${PEERS_RESULTS:-$root/bench/peers/results/$mode}"
 venv="$root/target/peers-venv"
 
 echo "== build (release)" >&2
@@ -36,7 +33,7 @@ if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
-  numpy scipy matplotlib ompl==2.0.1
+  numpy==2.4.6 scipy==1.17.1 matplotlib==3.11.2 ompl==2.0.1
 
 if [ "$mode" = quick ]; then
   export_args=(--delaunay-sizes 2000,20000 --apsp-sizes 1000,2000 --queries 10 --runs 2
