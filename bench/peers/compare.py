@@ -479,7 +479,11 @@ def render_tables(report):
         "queries every planner solved. Our roadmap took "
         f"{p['ours_prepare_ms'] / 1e3:.1f} s to prepare; the shared PRM was grown for "
         f"{p['shared_prm_build_s']:.1f} s first ({p['shared_prm_milestones_start']} "
-        f"milestones, {p['shared_prm_milestones_end']} at the end).",
+        f"milestones, {p['shared_prm_milestones_end']} at the end). Our state check cost "
+        f"{p['native_check_ns']:.0f} ns per configuration in this run (the \"checks at our "
+        "cost\" columns). Export took "
+        f"{report['meta'].get('export_s', float('nan')):.0f} s, this comparison "
+        f"{report.get('compare_s', float('nan')):.0f} s.",
         "",
     ]
     for block in report["planner_summary"]:
@@ -487,7 +491,7 @@ def render_tables(report):
         lines += [
             f"**{block['kind']}** ({s['ours']['queries']} queries, {s['ours']['common']} solved by all)",
             "",
-            "| planner | success | median ms | p90 ms | median ms, solve only | states "
+            "| planner | success | median / mean ms | p90 ms | median ms, solve only | states "
             "checked (median) | median ms, checks at our cost | Cartesian cm | joint rad "
             "| dense re-check failures (paths in collision) | time ratio | time ratio, checks at our cost "
             "| Cartesian ratio | joint ratio |",
@@ -500,7 +504,8 @@ def render_tables(report):
             if r["recheck_failures"]:
                 failures += f" (deepest {10 * r['max_penetration_cm']:.3f} mm)"
             lines.append(
-                f"| {n} | {r['solved']}/{r['queries']} | {fmt(r['median_ms'], 2)} | "
+                f"| {n} | {r['solved']}/{r['queries']} | {fmt(r['median_ms'], 2)} / "
+                f"{fmt(r['mean_ms'], 2)} | "
                 f"{fmt(r['p90_ms'], 2)} | {fmt(r['solve_median_ms'], 2)} | "
                 f"{fmt(r['checked_states_median'], 0) if peer else '-'} | "
                 f"{fmt(r['native_median_ms'], 2) if peer else '-'} | "
@@ -564,7 +569,9 @@ def plot(report, path):
     ax.set_yscale("log")
     ax.set_ylabel("ms per query (median, incl. simplification)")
     ax.set_title("Query time")
-    ax.legend(fontsize=8)
+    low, high = ax.get_ylim()
+    ax.set_ylim(min(low, 0.1), high * 30)
+    ax.legend(fontsize=8, ncol=3, loc="upper center")
 
     ax = axes[1, 1]
     for k, n in enumerate(PLANNERS):
@@ -607,7 +614,7 @@ def main():
     arm = Arm(meta["scene"])
     t0 = time.perf_counter()
     report = {"machine": machine_info(), "command": args.command, "time_limit": args.time_limit,
-              "meta": {k: meta[k] for k in ("scene", "roadmap", "threads")}}
+              "meta": {k: meta[k] for k in ("scene", "roadmap", "threads", "export_s")}}
     report["checks"] = model_checks(arm, res, meta)
     ours = Ours(args.exe, res)
     try:
