@@ -12,6 +12,7 @@ mod refine;
 mod rrt;
 mod status;
 
+pub use query::{FirstPart, PlanRest};
 pub use status::{EndpointError, Method, Path, PlanOutcome, PlanStats, PlanStatus, Timing};
 
 use crate::collision::{CollisionChecker, CollisionError};
@@ -218,6 +219,28 @@ impl Prepared {
         term: &Termination,
     ) -> PlanOutcome {
         query::plan(self, start, goal, options, term)
+    }
+
+    /// The first part of [`Self::plan`], for callers that run cheap work where they are
+    /// and hand only the costly rest to a worker: resolves the endpoints, reads the
+    /// roadmap path and tries the direct motion (all bounded: at most a fixed number of
+    /// node pairs, each a few certified motion checks) and, without `optimize`, returns
+    /// the path. What is left, the local planner or the post-processing, comes back as
+    /// [`FirstPart::Rest`] for [`PlanRest::finish`].
+    ///
+    /// The roadmap stage stops when `budget` (usually `term` with a shorter deadline)
+    /// says so; if it does while `term` has not, the answer is [`FirstPart::OverBudget`]
+    /// and the caller plans again with [`Self::plan`]. Every outcome, and every path,
+    /// is the one [`Self::plan`] gives for the same input.
+    pub fn plan_first(
+        &self,
+        start: &Endpoint,
+        goal: &Endpoint,
+        options: &PlanOptions,
+        term: &Termination,
+        budget: &Termination,
+    ) -> FirstPart {
+        query::first(self, start, goal, options, term, Some(budget))
     }
 
     fn nodes_of_point(&self, p: usize) -> std::ops::Range<usize> {

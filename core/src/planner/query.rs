@@ -3,7 +3,7 @@
 use super::status::*;
 use super::{Endpoint, PlanOptions, Prepared, optimise, refine, rrt};
 use crate::math::{Point3, Real};
-use crate::roadmap::trace_length;
+use crate::roadmap::trace_length_from;
 use crate::robot::ik::{Branch, DlsParams, IkError, solve_position};
 use crate::robot::{Joints, joint_distance, max_joint_step};
 use crate::termination::Termination;
@@ -54,18 +54,129 @@ pub(super) fn plan(
     options: &PlanOptions,
     term: &Termination,
 ) -> PlanOutcome {
+    match first(prep, start, goal, options, term, None) {
+        FirstPart::Done(outcome) => outcome,
+        FirstPart::Rest(rest) => rest.finish(prep, options, term),
+        // Not without a budget (see `first`); answered as a deadline stop would be.
+        FirstPart::OverBudget => PlanOutcome {
+            status: PlanStatus::NoPath,
+            method: None,
+            path: None,
+            timing: Timing::default(),
+            stats: PlanStats {
+                timed_out: true,
+                ..PlanStats::default()
+            },
+        },
+    }
+}
+
+/// Where a plan stands after its first part (see [`Prepared::plan_first`]).
+#[derive(Debug)]
+pub enum FirstPart {
+    /// The plan is complete.
+    Done(PlanOutcome),
+    /// The rest of the plan, for [`PlanRest::finish`]: the local planner, or the
+    /// post-processing of the path found.
+    Rest(PlanRest),
+    /// The budget ran out before the first part was done (while the plan's own
+    /// termination had not): nothing is kept; plan again with [`Prepared::plan`].
+    OverBudget,
+}
+
+/// A plan whose first part is done (see [`Prepared::plan_first`]). It owns what the rest
+/// needs (two configurations, or a raw path), so it can move to another thread.
+#[derive(Debug)]
+pub struct PlanRest {
+    timing: Timing,
+    stats: PlanStats,
+    /// Compute time of the first part (us); `timing.total` adds the rest's.
+    elapsed: f64,
+    next: Next,
+}
+
+#[derive(Debug)]
+enum Next {
+    /// The roadmap and the direct motion gave nothing: the local planner from `a` to `b`.
+    Local { a: Joints, b: Joints },
+    /// Post-processing of a raw path.
+    Post { raw: Vec<Joints>, method: Method },
+}
+
+impl PlanRest {
+    /// Whether the rest is the local planner (unbounded but for its iteration budget and
+    /// the deadline), rather than the post-processing of a path found.
+    pub fn needs_local_planner(&self) -> bool {
+        matches!(self.next, Next::Local { .. })
+    }
+
+    /// Runs the rest of the plan on `prep` (the scene of the first part) with the same
+    /// `options`, under `term`.
+    pub fn finish(self, prep: &Prepared, options: &PlanOptions, term: &Termination) -> PlanOutcome {
+        let t_rest = Instant::now();
+        let PlanRest {
+            mut timing,
+            mut stats,
+            elapsed,
+            next,
+        } = self;
+        let done = |status, method, path, mut timing: Timing, stats| {
+            timing.total = elapsed + us(t_rest);
+            PlanOutcome {
+                status,
+                method,
+                path,
+                timing,
+                stats,
+            }
+        };
+        let (raw, method) = match next {
+            Next::Post { raw, method } => (raw, method),
+            Next::Local { a, b } => {
+                let t = Instant::now();
+                let r = rrt::connect(prep, &a, &b, options.local_iterations, options.seed, term);
+                stats.local_iterations = r.iterations;
+                stats.motion_checks += r.motion_checks;
+                timing.local += us(t);
+                match r.path {
+                    Some(p) => (p, Method::Local),
+                    None => {
+                        stats.timed_out = term.should_stop();
+                        return done(PlanStatus::NoPath, None, None, timing, stats);
+                    }
+                }
+            }
+        };
+        match post_process(prep, raw, method, options, term, &mut timing, &mut stats) {
+            Some(path) => done(PlanStatus::Found, Some(method), Some(path), timing, stats),
+            None => done(PlanStatus::NoPath, None, None, timing, stats),
+        }
+    }
+}
+
+/// The first part of a plan: endpoints, the roadmap, the direct motion, and (without
+/// `optimize`) the read-out of the path. With `budget`, stops with
+/// [`FirstPart::OverBudget`] when the budget runs out before `term` does.
+pub(super) fn first(
+    prep: &Prepared,
+    start: &Endpoint,
+    goal: &Endpoint,
+    options: &PlanOptions,
+    term: &Termination,
+    budget: Option<&Termination>,
+) -> FirstPart {
     let t_all = Instant::now();
     let mut timing = Timing::default();
     let mut stats = PlanStats::default();
     let done = |status, method, path, mut timing: Timing, stats| {
         timing.total = us(t_all);
-        PlanOutcome {
+        FirstPart::Done(PlanOutcome {
             status,
             method,
             path,
             timing,
             stats,
-        }
+        })
     };
 
     let t = Instant::now();
@@ -80,10 +191,13 @@ pub(super) fn plan(
     timing.connect = us(t);
 
     let t = Instant::now();
-    let mut found = roadmap_path(prep, &s, &g, &mut stats, term);
+    let mut found = roadmap_path(prep, &s, &g, &mut stats, budget.unwrap_or(term));
     timing.table = us(t);
     let mut method = Method::Roadmap;
 
+    if found.is_none() && budget.is_some_and(|b| b.should_stop()) && !term.should_stop() {
+        return FirstPart::OverBudget;
+    }
     if found.is_none() && !term.should_stop() {
         let t = Instant::now();
         let (Some(a), Some(b)) = (pick_free(&s, &g), pick_free(&g, &s)) else {
@@ -94,13 +208,13 @@ pub(super) fn plan(
             found = Some(vec![a, b]);
             method = Method::Direct;
         } else if options.local_planner {
-            let r = rrt::connect(prep, &a, &b, options.local_iterations, options.seed, term);
-            stats.local_iterations = r.iterations;
-            stats.motion_checks += r.motion_checks;
-            if let Some(p) = r.path {
-                found = Some(p);
-                method = Method::Local;
-            }
+            timing.local = us(t);
+            return FirstPart::Rest(PlanRest {
+                timing,
+                stats,
+                elapsed: us(t_all),
+                next: Next::Local { a, b },
+            });
         }
         timing.local = us(t);
     }
@@ -108,26 +222,54 @@ pub(super) fn plan(
         stats.timed_out = term.should_stop();
         return done(PlanStatus::NoPath, None, None, timing, stats);
     };
-
-    let mut path = raw.clone();
     if options.optimize {
-        let t = Instant::now();
-        if method == Method::Roadmap {
-            optimise::resolve_path_points(prep, &mut path, options, &mut stats);
-        }
-        timing.optimize = us(t);
-        let t = Instant::now();
-        if !term.should_stop() {
-            // Shortcuts may start and end between the original waypoints.
-            refine::subdivide(&mut path, refine::SHORTCUT_DENSITY);
-            refine::shortcut(prep, &mut path, options.seed, &mut stats, term);
-            refine::straighten(prep, &mut path, &mut stats, term);
-        }
-        timing.shortcut = us(t);
-        let t = Instant::now();
-        refine::subdivide(&mut path, options.step);
-        timing.refine = us(t);
+        return FirstPart::Rest(PlanRest {
+            timing,
+            stats,
+            elapsed: us(t_all),
+            next: Next::Post { raw, method },
+        });
     }
+    match post_process(prep, raw, method, options, term, &mut timing, &mut stats) {
+        Some(path) => done(PlanStatus::Found, Some(method), Some(path), timing, stats),
+        None => done(PlanStatus::NoPath, None, None, timing, stats),
+    }
+}
+
+/// Optimises (with `options.optimize`), re-verifies and measures a raw path; `None` when
+/// neither the post-processed nor the raw path passes re-verification.
+fn post_process(
+    prep: &Prepared,
+    raw: Vec<Joints>,
+    method: Method,
+    options: &PlanOptions,
+    term: &Termination,
+    timing: &mut Timing,
+    stats: &mut PlanStats,
+) -> Option<Path> {
+    if !options.optimize {
+        // The raw path needs no re-check (see below).
+        let t = Instant::now();
+        timing.verify = us(t);
+        return Some(make_path(prep, &raw));
+    }
+    let mut path = raw.clone();
+    let t = Instant::now();
+    if method == Method::Roadmap {
+        optimise::resolve_path_points(prep, &mut path, options, stats);
+    }
+    timing.optimize = us(t);
+    let t = Instant::now();
+    if !term.should_stop() {
+        // Shortcuts may start and end between the original waypoints.
+        refine::subdivide(&mut path, refine::SHORTCUT_DENSITY);
+        refine::shortcut(prep, &mut path, options.seed, stats, term);
+        refine::straighten(prep, &mut path, stats, term);
+    }
+    timing.shortcut = us(t);
+    let t = Instant::now();
+    refine::subdivide(&mut path, options.step);
+    timing.refine = us(t);
     let t = Instant::now();
     // A post-processed path is re-verified segment by segment. Post-processing only ever
     // accepts certified motions, so this cannot fail unless a stage is wrong; if it does,
@@ -135,20 +277,17 @@ pub(super) fn plan(
     // was certified when it was made (roadmap edges at build time, under the scene hash the
     // checksummed store verifies; connections, the direct motion and local-planner
     // extensions during this query).
-    if options.optimize {
-        stats.motion_checks += path.len() as u32;
-    }
-    if options.optimize && !verify(prep, &path) {
+    stats.motion_checks += path.len() as u32;
+    if !verify(prep, &path) {
         debug_assert!(false, "post-processed path failed re-verification");
         path = raw;
         stats.motion_checks += path.len() as u32;
         if !verify(prep, &path) {
-            return done(PlanStatus::NoPath, None, None, timing, stats);
+            return None;
         }
     }
     timing.verify = us(t);
-    let path = make_path(prep, &path);
-    done(PlanStatus::Found, Some(method), Some(path), timing, stats)
+    Some(make_path(prep, &path))
 }
 
 fn verify(prep: &Prepared, path: &[Joints]) -> bool {
@@ -162,21 +301,22 @@ pub(super) fn make_path(prep: &Prepared, path: &[Joints]) -> Path {
     let robot = prep.checker.robot();
     let dof = robot.dof();
     let mut joints = Vec::with_capacity(path.len() * dof);
-    let mut positions = Vec::with_capacity(path.len());
+    let mut points = Vec::with_capacity(path.len());
     for q in path {
         joints.extend_from_slice(q);
-        positions.push(robot.end_effector(q).into());
+        points.push(robot.end_effector(q));
     }
     let (mut cart, mut jl, mut step) = (0.0, 0.0, 0.0f64);
-    for w in path.windows(2) {
-        cart += trace_length(robot, &w[0], &w[1]);
+    for (k, w) in path.windows(2).enumerate() {
+        // The trace starts at the waypoint's point, already computed: one FK fewer.
+        cart += trace_length_from(robot, &w[0], points[k], &w[1]);
         jl += joint_distance(&w[0], &w[1]);
         step = step.max(max_joint_step(&w[0], &w[1]));
     }
     Path {
         dof,
         joints,
-        positions,
+        positions: points.iter().map(|p| (*p).into()).collect(),
         cartesian_length: cart,
         joint_length: jl,
         max_joint_step: step,
@@ -377,10 +517,19 @@ fn roadmap_path(
             }
         }
     }
-    pairs.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+    // Only the best MAX_PAIRS are ever tried: select them, then sort those. The order is
+    // total (ties broken by the candidate indices), so this is the full sort's prefix.
+    let order = |x: &(f32, u32, u32), y: &(f32, u32, u32)| {
+        x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
+    };
+    if pairs.len() > MAX_PAIRS {
+        pairs.select_nth_unstable_by(MAX_PAIRS - 1, order);
+        pairs.truncate(MAX_PAIRS);
+    }
+    pairs.sort_unstable_by(order);
     let mut s_ok: Vec<Option<Option<Option<Joints>>>> = vec![None; s.candidates.len()];
     let mut g_ok: Vec<Option<Option<Option<Joints>>>> = vec![None; g.candidates.len()];
-    for &(_, i, j) in pairs.iter().take(MAX_PAIRS) {
+    for &(_, i, j) in &pairs {
         if term.should_stop() {
             stats.timed_out = true;
             return None;

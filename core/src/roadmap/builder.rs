@@ -235,11 +235,17 @@ fn ms(t: Instant) -> f64 {
 /// assert!((trace_length(&arm, &q, &q2) - r * std::f64::consts::FRAC_PI_2).abs() < 0.05);
 /// ```
 pub fn trace_length(robot: &Robot, qa: &[Real], qb: &[Real]) -> Real {
+    trace_length_from(robot, qa, robot.end_effector(qa), qb)
+}
+
+/// [`trace_length`] given `pa`, the end-effector point of `qa` (one FK fewer when the
+/// caller has it; the same result, to the bit, when `pa == robot.end_effector(qa)`).
+pub(crate) fn trace_length_from(robot: &Robot, qa: &[Real], pa: Point3, qb: &[Real]) -> Real {
     let steps = (max_joint_step(qa, qb) / defaults::TRACE_STEP)
         .ceil()
         .max(1.0) as usize;
     let mut q = crate::robot::Joints::from_slice(qa);
-    let mut prev: Point3 = robot.end_effector(qa);
+    let mut prev: Point3 = pa;
     let mut len = 0.0;
     for k in 1..=steps {
         let s = k as Real / steps as Real;

@@ -13,6 +13,7 @@ mod continuation;
 mod params;
 pub mod storage;
 
+pub(crate) use builder::trace_length_from;
 pub use builder::{BuildError, build, trace_length};
 pub use params::{MAX_PHI_GRID, MAX_SHEETS, ParamsError, RoadmapParams};
 

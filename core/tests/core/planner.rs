@@ -278,3 +278,76 @@ fn an_expired_deadline_gives_no_path_promptly() {
     assert!(out.stats.timed_out);
     assert_ne!(out.method, Some(Method::Local));
 }
+
+/// `plan_first` + `PlanRest::finish` (how the service splits a plan between its runtime
+/// and its pool) answers exactly as `plan`: same status, method, path and counters, with
+/// and without optimisation, for joint and Cartesian endpoints; a spent budget answers
+/// `OverBudget` and nothing else.
+#[test]
+fn the_first_part_and_its_rest_answer_as_plan_does() {
+    use armplan_core::planner::FirstPart;
+    let prep = prepared(2);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let never = Termination::never();
+    let mut queries: Vec<(Endpoint, Endpoint)> = (0..40)
+        .map(|_| {
+            (
+                Endpoint::Joints(random_valid(prep, &mut rng)),
+                Endpoint::Joints(random_valid(prep, &mut rng)),
+            )
+        })
+        .collect();
+    queries.push((
+        Endpoint::Joints(PAPER_START.to_vec()),
+        Endpoint::position([0.0, 20.0, 0.0]),
+    ));
+    queries.push((
+        Endpoint::Joints(PAPER_START.to_vec()),
+        Endpoint::Joints(vec![9.0; 5]),
+    ));
+    let (mut done, mut local, mut post) = (0, 0, 0);
+    for optimize in [false, true] {
+        let options = PlanOptions {
+            optimize,
+            ..PlanOptions::default()
+        };
+        for (start, goal) in &queries {
+            let whole = prep.plan(start, goal, &options, &never);
+            let split = match prep.plan_first(start, goal, &options, &never, &never) {
+                FirstPart::Done(o) => {
+                    done += 1;
+                    o
+                }
+                FirstPart::Rest(rest) => {
+                    if rest.needs_local_planner() {
+                        local += 1;
+                    } else {
+                        post += 1;
+                    }
+                    rest.finish(prep, &options, &never)
+                }
+                FirstPart::OverBudget => panic!("no budget to run out"),
+            };
+            assert_eq!(split.status, whole.status);
+            assert_eq!(split.method, whole.method);
+            assert_eq!(split.path, whole.path);
+            assert_eq!(split.stats, whole.stats);
+        }
+    }
+    assert!(done > 0 && local > 0 && post > 0, "{done} {local} {post}");
+    // A spent budget stops the roadmap stage; the plan's own termination has not stopped.
+    let spent = Termination::after(std::time::Duration::ZERO);
+    let hard = queries
+        .iter()
+        .find(|(s, g)| {
+            matches!(
+                prep.plan_first(s, g, &PlanOptions::default(), &never, &never),
+                FirstPart::Rest(_)
+            )
+        })
+        .expect("a query that needs more than its first part");
+    assert!(matches!(
+        prep.plan_first(&hard.0, &hard.1, &PlanOptions::default(), &never, &spent),
+        FirstPart::OverBudget
+    ));
+}
