@@ -2,18 +2,32 @@
 //!
 //! The scene comes from the cache (a hit, a load from the store, or a build shared with
 //! every concurrent request for it, waited for at most `options.wait_ms`). The query runs
-//! on the bounded blocking pool under a [`Termination`] made of the planning deadline
-//! (`options.timeout_ms`) and a cancel flag that the handler's drop sets, so a client that
-//! goes away stops its query.
+//! under a [`Termination`] made of the planning deadline (`options.timeout_ms`) and a
+//! cancel flag that the handler's drop sets, so a client that goes away stops its query.
+//!
+//! Where it runs depends on what it may cost:
+//! - **Inline, on the runtime**: the first part of a table-path query (`optimize: false`,
+//!   both endpoints joint vectors): endpoint checks, the table look-up, at most
+//!   `MAX_PAIRS` certified connection checks and the direct motion. That is tens of
+//!   microseconds, and bounded; [`INLINE_BUDGET`] bounds it in time as well (past it, the
+//!   query starts again on the pool). A hand-off to a blocking thread and back would cost
+//!   more than the query, in latency (two thread wake-ups) and in CPU.
+//! - **On the bounded blocking pool**: everything whose cost is not small or not bounded
+//!   by the request itself: the local planner when the roadmap and the direct motion give
+//!   nothing (it continues from the inline part's state), Cartesian endpoints (IK over a
+//!   grid of approach angles), optimised plans (post-processing) and batches.
+//!
+//! Both give the same answers ([`Prepared::plan_first`] is the first part of
+//! [`Prepared::plan`]).
 
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use armplan_api::{
     BatchItem, BatchRequest, BatchResponse, InvalidQuery, InvalidStatus, PlanRequest, PlanResponse,
     ProblemCode,
 };
-use armplan_core::planner::Prepared;
+use armplan_core::planner::{Endpoint, FirstPart, PlanOutcome, PlanRest, Prepared};
 use armplan_core::termination::Termination;
 use axum::extract::State;
 
@@ -22,6 +36,11 @@ use crate::convert;
 use crate::error::{Error, Result};
 use crate::exec::CancelOnDrop;
 use crate::extract::Json;
+
+/// Longest a query's first part may run inline on the runtime before it is handed to the
+/// pool (see the module documentation). The first part takes tens of microseconds; this
+/// bound is for the rare query that would keep a runtime thread from other connections.
+pub const INLINE_BUDGET: Duration = Duration::from_millis(1);
 
 pub(super) async fn plan(
     State(state): State<AppState>,
@@ -36,19 +55,71 @@ pub(super) async fn plan(
     let cancel = CancelOnDrop::new();
     let flag = cancel.flag();
     let (options, timeout) = (settings.options, settings.timeout);
-    let outcome = state
-        .plans()
-        .run(move || {
-            let term = Termination::after(timeout).with_cancel(flag);
-            prepared.plan(&start, &goal, &options, &term)
-        })
-        .await?;
+    let inline = !options.optimize
+        && matches!(start, Endpoint::Joints(_))
+        && matches!(goal, Endpoint::Joints(_));
+    let outcome = if inline {
+        let term = Termination::after(timeout).with_cancel(flag.clone());
+        let budget = term.clone().with_deadline(started + INLINE_BUDGET);
+        match prepared.plan_first(&start, &goal, &options, &term, &budget) {
+            FirstPart::Done(outcome) => outcome,
+            FirstPart::Rest(rest) => {
+                // The deadline keeps counting from the start of the inline part.
+                let left = timeout.saturating_sub(started.elapsed());
+                finish_on_pool(&state, prepared, rest, options, left, flag).await?
+            }
+            FirstPart::OverBudget => {
+                let left = timeout.saturating_sub(started.elapsed());
+                plan_on_pool(&state, prepared, start, goal, options, left, flag).await?
+            }
+        }
+    } else {
+        plan_on_pool(&state, prepared, start, goal, options, timeout, flag).await?
+    };
     let result = convert::outcome(&outcome, timeout);
     state.record_plan(&result, &outcome);
     let mut result = result?;
     result.timing_us.total = started.elapsed().as_micros() as u64;
     drop(cancel);
     Ok(Json(PlanResponse::new(id, cache, result)))
+}
+
+/// The whole query on the plan pool, under `timeout` from when it starts there.
+async fn plan_on_pool(
+    state: &AppState,
+    prepared: Arc<Prepared>,
+    start: Endpoint,
+    goal: Endpoint,
+    options: armplan_core::planner::PlanOptions,
+    timeout: Duration,
+    flag: Arc<std::sync::atomic::AtomicBool>,
+) -> Result<PlanOutcome> {
+    state
+        .plans()
+        .run(move || {
+            let term = Termination::after(timeout).with_cancel(flag);
+            prepared.plan(&start, &goal, &options, &term)
+        })
+        .await
+}
+
+/// The rest of a query begun inline (the local planner, or post-processing) on the plan
+/// pool, under `timeout` from when it starts there.
+async fn finish_on_pool(
+    state: &AppState,
+    prepared: Arc<Prepared>,
+    rest: PlanRest,
+    options: armplan_core::planner::PlanOptions,
+    timeout: Duration,
+    flag: Arc<std::sync::atomic::AtomicBool>,
+) -> Result<PlanOutcome> {
+    state
+        .plans()
+        .run(move || {
+            let term = Termination::after(timeout).with_cancel(flag);
+            rest.finish(&prepared, &options, &term)
+        })
+        .await
 }
 
 pub(super) async fn batch(
