@@ -257,3 +257,89 @@ async fn request_ids_are_echoed_or_made() {
     let r = call(&app, "GET", "/healthz", None).await;
     assert!(!r.headers["x-request-id"].is_empty());
 }
+
+/// Table-path queries between joint vectors run their first part inline on the runtime
+/// and, when the roadmap and the direct motion give nothing, the local planner on the pool:
+/// either way the answer is the core's `plan` for the same query.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn table_path_queries_answer_as_the_core_does_inline_or_on_the_pool() {
+    use armplan_core::planner::{Endpoint, PlanOptions, Prepared};
+    use armplan_core::termination::Termination;
+    let (app, _state) = service(config(None));
+    let scene = paper(SMALL);
+    let created = call(&app, "POST", "/v1/scenes", Some(&scene)).await;
+    let id = created.body["scene_id"].as_str().unwrap().to_owned();
+    let wire: armplan_api::Scene = serde_json::from_value(scene.clone()).unwrap();
+    let input =
+        armplan::convert::scene(&wire, "", &armplan::config::Limits::default(), u64::MAX).unwrap();
+    let prep = Prepared::build(input.scene, &Termination::never()).unwrap();
+    let checker = prep.checker();
+    // Seeded valid configurations (xorshift; the service tests need no RNG crate).
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
+    let mut random = || loop {
+        let q: Vec<f64> = checker
+            .robot()
+            .joints()
+            .iter()
+            .map(|j| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                j.min + (j.max - j.min) * ((x >> 11) as f64 / (1u64 << 53) as f64)
+            })
+            .collect();
+        if checker.is_valid(&q) {
+            return q;
+        }
+    };
+    let options = PlanOptions {
+        optimize: false,
+        ..PlanOptions::default()
+    };
+    let mut methods = std::collections::BTreeSet::new();
+    for _ in 0..40 {
+        // The values the server reads back from the JSON text (serde_json's default float
+        // parsing is not always the exact inverse of its printing).
+        let reread = |q: Vec<f64>| -> Vec<f64> {
+            serde_json::from_str(&serde_json::to_string(&q).unwrap()).unwrap()
+        };
+        let (a, b) = (reread(random()), reread(random()));
+        let body = json!({"scene_id": id, "start": {"joints": a}, "goal": {"joints": b},
+                          "options": {"optimize": false, "wait_ms": 30000}});
+        let got = call(&app, "POST", "/v1/plan", Some(&body)).await;
+        assert_eq!(got.status, 200, "{:?}", got.body);
+        let want = prep.plan(
+            &Endpoint::Joints(a),
+            &Endpoint::Joints(b),
+            &options,
+            &Termination::never(),
+        );
+        let method = got.body["method"].as_str().unwrap().to_owned();
+        match want.path {
+            Some(path) => {
+                assert_eq!(got.body["status"], "found");
+                let joints: Vec<Vec<f64>> = got.body["path"]["waypoints"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|w| serde_json::from_value(w["joints"].clone()).unwrap())
+                    .collect();
+                let expected: Vec<Vec<f64>> =
+                    (0..path.len()).map(|i| path.waypoint(i).to_vec()).collect();
+                assert_eq!(joints.len(), expected.len(), "{method}");
+                for (g, w) in joints.iter().zip(&expected) {
+                    assert!(
+                        g.iter().zip(w).all(|(x, y)| (x - y).abs() < 1e-12),
+                        "{method}"
+                    );
+                }
+            }
+            None => assert_eq!(got.body["status"], "no_path"),
+        }
+        methods.insert(method);
+    }
+    assert!(
+        methods.contains("roadmap") && methods.contains("local"),
+        "{methods:?}"
+    );
+}
