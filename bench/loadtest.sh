@@ -1,0 +1,102 @@
+#!/usr/bin/env bash
+# Load test of armplan's query path against its own /healthz, in one run.
+# Results and analysis: docs/performance.md.
+#
+#   bench/loadtest.sh           full run (about 6 minutes on 2 cores): 3 interleaved rounds
+#                               of 10 s phases; updates docs/performance.md's tables and
+#                               docs/performance.png
+#   bench/loadtest.sh --smoke   smoke run (about 20 s of load after the build): one round
+#                               of 2 s saturation phases with wrk; fails on any answer that
+#                               is neither 2xx nor a documented 503, or on percentiles that
+#                               do not parse; nothing in the tree changes
+#
+# What it does: builds the release binary and the body generator
+# (core/examples/loadtest_pairs.rs); starts `armplan serve` on a free loopback port with a
+# temporary data directory; prepares the paper scene (api/examples/paper-scene.json, 2,000
+# samples); writes >= 1,000 distinct seeded start/goal pairs, half of them hard (the
+# straight joint motion collides, by our certified check_motion); then drives
+#   GET /healthz, POST /v1/plan (optimize false; optimised), POST /v1/plan/batch
+# at saturation (wrk, 2 threads, 32 connections, scripts/wrk-plan.lua cycling through
+# the bodies) and, in the full run, at fixed rates (oha -q with latency correction:
+# 2,000 req/s for /healthz and the table path, 1,000 req/s for optimised plans).
+# bench/loadtest.py runs the phases and writes the tables; see its docstring.
+#
+# Bounds: loopback only; every phase is bounded in time (-d / -z) and, for wrk, in
+# requests (MAX_REQUESTS); the server is stopped (SIGTERM) and the data directory
+# removed on exit, however the script ends.
+#
+# Needs cargo, python3, curl. Installs what is missing: wrk (apt-get; sudo if not root),
+# oha (full run only: `cargo install oha --locked` into target/tools, about 4.5 minutes
+# once), matplotlib (full run only, into target/loadtest-venv). Results go to
+# target/loadtest/{full,smoke}/ or $LOADTEST_RESULTS.
+set -euo pipefail
+
+mode=full
+case "${1:-}" in
+  --smoke) mode=smoke ;;
+  "") ;;
+  *) echo "usage: $0 [--smoke]" >&2; exit 2 ;;
+esac
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+results="${LOADTEST_RESULTS:-$root/target/loadtest/$mode}"
+
+echo "== build (release)" >&2
+cargo build --release --locked --quiet --bin armplan
+cargo build --release --locked --quiet -p armplan-core --example loadtest_pairs
+exe="$root/target/release/armplan"
+pairs_exe="$root/target/release/examples/loadtest_pairs"
+
+echo "== load generators" >&2
+if ! command -v wrk >/dev/null 2>&1; then
+  sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  $sudo apt-get update -qq >/dev/null
+  $sudo apt-get install -y -qq wrk >/dev/null
+fi
+wrk --version 2>&1 | head -1 >&2 || true
+extra=()
+if [ "$mode" = full ]; then
+  oha="$root/target/tools/bin/oha"
+  if [ ! -x "$oha" ]; then
+    cargo install oha --locked --version 1.16.0 --root "$root/target/tools"
+  fi
+  "$oha" --version >&2
+  venv="$root/target/loadtest-venv"
+  if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv"
+  fi
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check matplotlib==3.11.2
+  python="$venv/bin/python"
+  extra=(--oha "$oha" --publish --rounds 3 --duration 10 --pairs 2000)
+else
+  python=python3
+  extra=(--smoke --rounds 1 --duration 2 --connections 8 --max-requests 400000 --pairs 1000)
+fi
+
+echo "== server" >&2
+mkdir -p "$results"
+port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+data=$(mktemp -d)
+log="$results/server.log"
+"$exe" serve --listen "127.0.0.1:$port" --data-dir "$data" >"$log" 2>&1 &
+server=$!
+stop() {
+  if kill -0 "$server" 2>/dev/null; then
+    kill -TERM "$server" 2>/dev/null || true
+    wait "$server" 2>/dev/null || true
+  fi
+  rm -rf "$data"
+}
+trap stop EXIT
+url="http://127.0.0.1:$port"
+for _ in $(seq 1 100); do
+  if curl -fsS "$url/healthz" >/dev/null 2>&1; then break; fi
+  sleep 0.1
+done
+curl -fsS "$url/healthz" >/dev/null
+
+echo "== load ($mode; results in $results)" >&2
+"$python" bench/loadtest.py --url "$url" --out "$results" --pairs-exe "$pairs_exe" \
+  --command "bench/loadtest.sh${1:+ $1}" "${extra[@]}"
