@@ -46,6 +46,18 @@ def http(url, body=None, timeout=30):
         return r.status, r.read().decode()
 
 
+def proc_cpu_s(pid):
+    """User + system CPU seconds of process `pid` (all its threads)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def children_cpu_s():
+    t = os.times()
+    return t.children_user + t.children_system
+
+
 def loadavg():
     with open("/proc/loadavg") as f:
         return [float(x) for x in f.read().split()[:3]]
@@ -101,16 +113,29 @@ def hist_quantile(bounds, cum, q):
     return prev_b
 
 
+def hist_mean(before, after, name, match):
+    """Mean (us) of histogram `name` over the samples whose labels include `match`."""
+    tot = {"_sum": 0.0, "_count": 0.0}
+    for (n, labels), v in after.items():
+        for suffix in tot:
+            if n == name + suffix and set(match.items()) <= set(labels):
+                tot[suffix] += v - before.get((n, labels), 0.0)
+    return round(1e6 * tot["_sum"] / tot["_count"], 1) if tot["_count"] > 0 else None
+
+
 def server_hists(before, after, route):
     http_b, http_c = hist_delta(
         before, after, "armplan_http_request_duration_seconds", {"route": route})
     out = {"http_n": int(http_c[-1]) if http_c else 0}
+    out["http_mean_us"] = hist_mean(before, after, "armplan_http_request_duration_seconds",
+                                    {"route": route})
     for q, k in ((0.5, "http_p50_us"), (0.99, "http_p99_us")):
         v = hist_quantile(http_b, http_c, q)
         out[k] = None if v is None else round(v * 1e6, 1)
     if route.startswith("/v1/plan"):
         pb, pc = hist_delta(before, after, "armplan_plan_duration_seconds", {})
         out["compute_n"] = int(pc[-1]) if pc else 0
+        out["compute_mean_us"] = hist_mean(before, after, "armplan_plan_duration_seconds", {})
         for q, k in ((0.5, "compute_p50_us"), (0.99, "compute_p99_us")):
             v = hist_quantile(pb, pc, q)
             out[k] = None if v is None else round(v * 1e6, 1)
@@ -277,8 +302,9 @@ def tables(report):
     lines.append("")
     lines.append("| phase | req/s | plans/s | p50 ms | p90 ms | p99 ms | p99.9 ms | "
                  "server `timing_us.total` p50 / p99 us | `/metrics` HTTP p50 / p99 us | "
-                 "core compute p50 / p99 us | non-2xx (503) |")
-    lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
+                 "core compute p50 / p99 / mean us | CPU per answer: server / client us | "
+                 "non-2xx (503) |")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     ms = lambda v: "-" if v is None else f"{v / 1000:.2f}"
     for k, r in s.items():
         plans = r.get("plans_per_s")
@@ -286,11 +312,13 @@ def tables(report):
             f"{fmt(r.get('server_p50_us'))} / {fmt(r.get('server_p99_us'))}"
         hp = f"{fmt(r.get('http_p50_us'))} / {fmt(r.get('http_p99_us'))}"
         cp = "-" if r.get("compute_n") in (None, 0) else \
-            f"{fmt(r.get('compute_p50_us'))} / {fmt(r.get('compute_p99_us'))}"
+            f"{fmt(r.get('compute_p50_us'))} / {fmt(r.get('compute_p99_us'))} / " \
+            f"{fmt(r.get('compute_mean_us'))}"
         bad = f"{fmt(r.get('other'))} ({fmt(r.get('s503'))})"
+        cpu = f"{fmt(r.get('server_cpu_us'), 1)} / {fmt(r.get('client_cpu_us'), 1)}"
         lines.append(f"| {k} | {fmt(r.get('rps'))} | {fmt(plans) if plans else '-'} | "
                      f"{ms(r.get('p50_us'))} | {ms(r.get('p90_us'))} | {ms(r.get('p99_us'))} | "
-                     f"{ms(r.get('p999_us'))} | {srv} | {hp} | {cp} | {bad} |")
+                     f"{ms(r.get('p999_us'))} | {srv} | {hp} | {cp} | {cpu} | {bad} |")
     lines.append("")
     lines.append("| target | measured | met |")
     lines.append("|---|---|---|")
@@ -330,9 +358,13 @@ def targets(report):
     hz, tab = "healthz @ saturation", "plan, optimize false @ saturation"
     r = ratio_median(tab, hz)
     if r is not None:
+        cpu = lambda k: (s[k].get("server_cpu_us") or 0) + (s[k].get("client_cpu_us") or 0)
+        by_cpu = cpu(hz) / cpu(tab) if cpu(tab) else None
         out.append({"target": "table path at saturation >= 50% of /healthz throughput",
                     "measured": f"{100 * r:.1f}% ({fmt(s[tab]['rps'])} vs "
-                                f"{fmt(s[hz]['rps'])} req/s; median of per-round ratios)",
+                                f"{fmt(s[hz]['rps'])} req/s; median of per-round ratios); "
+                                f"by CPU per answer (server + client: {cpu(tab):.0f} vs "
+                                f"{cpu(hz):.0f} us) {100 * (by_cpu or 0):.1f}%",
                     "met": r >= 0.5})
     k = "plan, optimize false @ 2000/s"
     if k in s:
@@ -427,6 +459,7 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--pairs-exe", required=True)
     ap.add_argument("--oha")
+    ap.add_argument("--server-pid", type=int, required=True)
     ap.add_argument("--smoke", action="store_true")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--duration", type=int, default=10)
@@ -463,16 +496,22 @@ def main():
             bodies = os.path.join(bodies_dir, bodies) if bodies else None
             before = scrape(a.url)
             t0 = time.time()
+            cpu0 = (proc_cpu_s(a.server_pid), children_cpu_s())
             if mode == "saturation":
                 r = run_wrk(a.url, route, bodies, a.duration, a.connections, a.max_requests)
             else:
                 r = run_oha(a.oha, a.url, route, bodies, a.duration, rate, 16)
+            cpu1 = (proc_cpu_s(a.server_pid), children_cpu_s())
             time.sleep(0.2)  # let the last answers be counted
             r.update(server_hists(before, scrape(a.url), route))
             r.update({"route": route, "mode": mode, "rate": rate,
                       "load": loadavg()[0], "wall_s": round(time.time() - t0, 2)})
             if plans:
                 r["plans_per_s"] = r["rps"] * plans
+            # CPU per answer: steadier than throughput on a shared machine.
+            if r["requests"]:
+                r["server_cpu_us"] = round(1e6 * (cpu1[0] - cpu0[0]) / r["requests"], 1)
+                r["client_cpu_us"] = round(1e6 * (cpu1[1] - cpu0[1]) / r["requests"], 1)
             results[key(ph)] = r
             print(f"[round {rnd + 1}] {key(ph)}: {r['rps']:,.0f} req/s, p50 "
                   f"{r['p50_us']} us, p99 {r['p99_us']} us, non-2xx {r['other']} "

@@ -53,7 +53,7 @@ if ! command -v wrk >/dev/null 2>&1; then
   sudo=""
   if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
   $sudo apt-get update -qq >/dev/null
-  $sudo apt-get install -y -qq wrk >/dev/null
+  $sudo apt-get install -y -qq -o DPkg::Lock::Timeout=120 wrk >/dev/null
 fi
 wrk --version 2>&1 | head -1 >&2 || true
 extra=()
@@ -99,4 +99,4 @@ curl -fsS "$url/healthz" >/dev/null
 
 echo "== load ($mode; results in $results)" >&2
 "$python" bench/loadtest.py --url "$url" --out "$results" --pairs-exe "$pairs_exe" \
-  --command "bench/loadtest.sh${1:+ $1}" "${extra[@]}"
+  --server-pid "$server" --command "bench/loadtest.sh${1:+ $1}" "${extra[@]}"

@@ -24,6 +24,7 @@ local threads = {}
 local body_file = os.getenv("BODIES")
 local max_per_thread = nil
 local use_get = os.getenv("GET") == "1"
+local is_batch = false
 
 function setup(thread)
     thread:set("tid", #threads)
@@ -31,6 +32,7 @@ function setup(thread)
 end
 
 function init(args)
+    is_batch = string.find(wrk.path, "/batch", 1, true) ~= nil
     local nthreads = tonumber(os.getenv("WRK_THREADS") or "2")
     local max = tonumber(os.getenv("MAX_REQUESTS") or "")
     if max then
@@ -80,10 +82,18 @@ end
 function response(status, headers, body)
     if status >= 200 and status < 300 then
         counts.ok = counts.ok + 1
-        -- The plan answer's server-side time (the first "total" is timing_us.total; a
-        -- batch answer has one per query: take them all).
-        for v in string.gmatch(body, '"timing_us":{"total":(%d+)') do
-            server_us[#server_us + 1] = tonumber(v)
+        -- The server-side time of the answer (`timing_us.total`). A plan answer has it
+        -- near its end (after the path): search only the tail, so the client's cost does
+        -- not grow with the path. A batch answer has one per query: take them all.
+        if is_batch then
+            for v in string.gmatch(body, '"timing_us":{"total":(%d+)') do
+                server_us[#server_us + 1] = tonumber(v)
+            end
+        elseif #body > 64 then
+            local _, _, v = string.find(body, '"timing_us":{"total":(%d+)', math.max(1, #body - 400))
+            if v then
+                server_us[#server_us + 1] = tonumber(v)
+            end
         end
     elseif status == 503 then
         counts.s503 = counts.s503 + 1
