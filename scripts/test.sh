@@ -7,10 +7,14 @@
 #     `/healthz` awaited, `armplan healthcheck` (the image's HEALTHCHECK) run;
 #  4. schemathesis against openapi.yaml and the live server (bounded: a few minutes);
 #  5. hadolint on the Dockerfile;
-#  6. the server stopped with SIGTERM (it must exit 0: graceful shutdown).
+#  6. the server stopped with SIGTERM (it must exit 0: graceful shutdown);
+#  7. the load test's smoke run (bench/loadtest.sh --smoke: its own server, a few seconds
+#     of wrk load on /healthz, /v1/plan and /v1/plan/batch; fails on answers that are
+#     neither 2xx nor a documented 503, or on percentiles that do not parse).
 #
-# Needs: the Rust toolchain, python3 with venv, curl; network access to crates.io and PyPI
-# only. Python tools go into a virtualenv under target/ (not the system).
+# Needs: the Rust toolchain, python3 with venv, curl; network access to crates.io, PyPI and
+# Debian's packages only (wrk, installed by the smoke run when missing). Python tools go
+# into a virtualenv under target/ (not the system).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -91,5 +95,8 @@ if ! wait "$SERVER"; then
 fi
 trap - EXIT
 rm -rf "$DATA"
+
+step "load test smoke run (bench/loadtest.sh --smoke)"
+bash bench/loadtest.sh --smoke
 
 step "all passed in $((SECONDS - started)) s"
