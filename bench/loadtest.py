@@ -442,7 +442,8 @@ def plot(report, png):
     ax2.set_yticklabels([f"seed {x['seed']}" for x in b])
     ax2.set_xlabel("build time (ms)")
     ax2.set_title("Paper scene build (2,000 samples) per stage")
-    ax2.legend(fontsize=7, loc="lower right")
+    ax2.set_xlim(0, 1.2 * max([x["timing_ms"]["total"] for x in b] + [1.0]))
+    ax2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3)
     fig.suptitle(f"armplan load test, {report['date']} ({report['machine']}; client and "
                  f"server share the 2 cores; load avg {report['load_before'][0]:.1f})",
                  fontsize=10)
@@ -454,6 +455,13 @@ def plot(report, png):
 
 
 def main():
+    if len(sys.argv) == 3 and sys.argv[1] == "--render-only":
+        # Tables and plot again from a run's results.json (e.g. after changing the plot).
+        with open(sys.argv[2]) as f:
+            report = json.load(f)
+        publish(report, os.path.join(ROOT, "docs", "performance.md"),
+                os.path.join(ROOT, "docs", "performance.png"))
+        return 0
     ap = argparse.ArgumentParser()
     ap.add_argument("--url", required=True)
     ap.add_argument("--out", required=True)

@@ -25,6 +25,9 @@
 # requests (MAX_REQUESTS); the server is stopped (SIGTERM) and the data directory
 # removed on exit, however the script ends.
 #
+# Tables and plot again from a full run without rerunning it:
+#   target/loadtest-venv/bin/python bench/loadtest.py --render-only target/loadtest/full/results.json
+#
 # Needs cargo, python3, curl. Installs what is missing: wrk (apt-get; sudo if not root),
 # oha (full run only: `cargo install oha --locked` into target/tools, about 4.5 minutes
 # once), matplotlib (full run only, into target/loadtest-venv). Results go to
