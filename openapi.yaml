@@ -46,6 +46,8 @@ tags:
     description: Forward and inverse kinematics of any supported arm.
   - name: operations
     description: Health, readiness and metrics.
+  - name: viewer
+    description: The web viewer, a single page with its assets, embedded in the binary.
 
 paths:
   /v1/scenes:
@@ -646,6 +648,72 @@ paths:
                 # TYPE armplan_scene_cache_total counter
                 armplan_scene_cache_total{outcome="hit"} 1019
 
+  /:
+    get:
+      tags: [viewer]
+      operationId: viewer
+      summary: The web viewer's page.
+      description: |
+        A single page that loads scenes, shows their build and roadmap, plans and animates
+        the motion in 3D. It needs nothing but this service (no CDN). `Cache-Control:
+        no-cache` (revalidate with the strong `ETag`); a `Content-Security-Policy` allows
+        this origin only.
+      parameters:
+        - name: If-None-Match
+          in: header
+          required: false
+          schema: {type: string}
+      responses:
+        '200':
+          description: The page.
+          headers:
+            ETag: {$ref: '#/components/headers/ETag'}
+            Cache-Control:
+              schema: {const: no-cache}
+          content:
+            text/html:
+              schema: {type: string}
+        '304':
+          description: Unchanged (`If-None-Match` named its ETag).
+          headers:
+            ETag: {$ref: '#/components/headers/ETag'}
+
+  /assets/{file}:
+    get:
+      tags: [viewer]
+      operationId: viewerAsset
+      summary: A script, style sheet or other file of the viewer.
+      description: |
+        File names carry a content hash, so every answer is `Cache-Control: public,
+        max-age=31536000, immutable`; the content type follows the extension.
+      parameters:
+        - name: file
+          in: path
+          required: true
+          description: A file name as `GET /` references it, e.g. `index-<hash>.js`.
+          schema: {type: string}
+        - name: If-None-Match
+          in: header
+          required: false
+          schema: {type: string}
+      responses:
+        '200':
+          description: The file.
+          headers:
+            ETag: {$ref: '#/components/headers/ETag'}
+            Cache-Control:
+              schema: {const: 'public, max-age=31536000, immutable'}
+          content:
+            text/javascript:
+              schema: {type: string}
+            text/css:
+              schema: {type: string}
+        '304':
+          description: Unchanged (`If-None-Match` named its ETag).
+          headers:
+            ETag: {$ref: '#/components/headers/ETag'}
+        '404': {$ref: '#/components/responses/NotFound'}
+
 components:
   parameters:
     SceneId:
@@ -656,6 +724,9 @@ components:
       schema: {$ref: '#/components/schemas/SceneId'}
 
   headers:
+    ETag:
+      description: A strong validator of the file's bytes.
+      schema: {type: string}
     Retry-After:
       description: Seconds to wait before retrying (also in the body as `retry_after_s`).
       required: true

@@ -9,6 +9,7 @@ mod kinematics;
 mod metrics;
 mod plan;
 mod scenes;
+pub mod web;
 
 use armplan_api::ProblemCode;
 use axum::Router;
@@ -33,6 +34,8 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("GET", "/healthz"),
     ("GET", "/readyz"),
     ("GET", "/metrics"),
+    ("GET", "/"),
+    ("GET", "/assets/{file}"),
 ];
 
 /// The service's router over `state`.
@@ -52,6 +55,7 @@ pub fn router(state: AppState) -> Router {
         .route("/healthz", get(health::healthz))
         .route("/readyz", get(health::readyz))
         .route("/metrics", get(metrics::metrics))
+        .merge(web::router())
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(body_limit))
