@@ -41,8 +41,13 @@ async fn the_router_and_the_spec_have_the_same_routes() {
 
     // Every listed route is really routed: no `not_found` / `method_not_allowed`.
     let (app, _) = service(config(None));
+    let asset = armplan::routes::web::asset_paths()
+        .next()
+        .expect("the viewer has assets");
     for (method, path) in &in_router {
-        let uri = path.replace("{scene_id}", "0123456789abcdef0123456789abcdef");
+        let uri = path
+            .replace("{scene_id}", "0123456789abcdef0123456789abcdef")
+            .replace("/assets/{file}", &asset);
         let body = (method == "POST").then(|| json!({}));
         let r = call(&app, method, &uri, body.as_ref()).await;
         assert!(
