@@ -7,7 +7,8 @@
 # target/release/armplan (built if missing) on a free loopback port with a temporary data
 # directory, tests it and stops it. Installs what is missing: Debian's chromium and
 # chromium-driver (only when /usr/bin/chromium is absent) and web/node_modules (npm ci).
-# The screenshot goes to docs/viewer.png (SCREENSHOT overrides).
+# Runs the page's unit tests (node --test web/test/) first. The screenshot goes to
+# docs/viewer.png (SCREENSHOT overrides).
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -56,6 +57,9 @@ if [ -z "$url" ]; then
   url="http://127.0.0.1:$port"
   echo "e2e: server on $url (pid $server_pid)" >&2
 fi
+
+# The page's pure modules first (FK against the FK example, the animation timeline).
+node --test web/test/
 
 status=0
 node web/e2e/viewer.e2e.mjs "$url" || status=$?
