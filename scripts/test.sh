@@ -7,7 +7,8 @@
 #     `/healthz` awaited, `armplan healthcheck` (the image's HEALTHCHECK) run;
 #  4. schemathesis against openapi.yaml and the live server (bounded: a few minutes);
 #  5. hadolint on the Dockerfile;
-#  6. the server stopped with SIGTERM (it must exit 0: graceful shutdown).
+#  6. the server stopped with SIGTERM (it must exit 0: graceful shutdown);
+#  7. the web viewer's end-to-end test in headless Chromium (scripts/e2e.sh).
 #
 # Needs: the Rust toolchain, python3 with venv, curl; network access to crates.io and PyPI
 # only. Python tools go into a virtualenv under target/ (not the system).
@@ -91,5 +92,8 @@ if ! wait "$SERVER"; then
 fi
 trap - EXIT
 rm -rf "$DATA"
+
+step "viewer end-to-end test in headless Chromium (its own server, default limits)"
+SCREENSHOT=target/viewer.png bash scripts/e2e.sh
 
 step "all passed in $((SECONDS - started)) s"
