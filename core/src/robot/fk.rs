@@ -188,15 +188,7 @@ impl Robot {
 
     /// The end-effector point for `q`.
     pub fn end_effector(&self, q: &[Real]) -> Point3 {
-        let n = self.dof();
-        let mut rot = Matrix3::identity();
-        let mut pos = Vector3::zeros();
-        for (i, &qi) in q.iter().enumerate().take(n - 1) {
-            let (lr, lp) = self.local_transform(i, qi);
-            pos += rot * lp;
-            rot *= lr;
-        }
-        Point3::from(pos + rot * self.local_translation(n - 1, q[n - 1]))
+        self.origins(q).end_effector()
     }
 
     /// The world point on joint `j`'s axis and the axis direction, from `frames`.
