@@ -14,7 +14,7 @@
 //! FK plus a few AABB tests.
 
 mod body;
-mod motion;
+pub mod motion;
 
 pub use motion::MotionStats;
 

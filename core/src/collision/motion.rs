@@ -32,7 +32,7 @@ pub struct MotionStats {
 
 impl CollisionChecker {
     /// Whether the linear joint motion from `qa` to `qb` is collision-free (margin
-    /// included), certified: see the [module documentation](self).
+    /// included), certified: see the [module documentation](crate::collision::motion).
     ///
     /// ```
     /// use armplan_core::{collision::CollisionChecker, robot::Robot, scene::Obstacle};
