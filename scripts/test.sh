@@ -8,7 +8,8 @@
 #  4. schemathesis against openapi.yaml and the live server (bounded: a few minutes);
 #  5. hadolint on the Dockerfile;
 #  6. the server stopped with SIGTERM (it must exit 0: graceful shutdown);
-#  7. the load test's smoke run (bench/loadtest.sh --smoke: its own server, a few seconds
+#  7. the web viewer's end-to-end test in headless Chromium (scripts/e2e.sh);
+#  8. the load test's smoke run (bench/loadtest.sh --smoke: its own server, a few seconds
 #     of wrk load on /healthz, /v1/plan and /v1/plan/batch; fails on answers that are
 #     neither 2xx nor a documented 503, or on percentiles that do not parse).
 #
@@ -95,6 +96,9 @@ if ! wait "$SERVER"; then
 fi
 trap - EXIT
 rm -rf "$DATA"
+
+step "viewer end-to-end test in headless Chromium (its own server, default limits)"
+SCREENSHOT=target/viewer.png bash scripts/e2e.sh
 
 step "load test smoke run (bench/loadtest.sh --smoke)"
 bash bench/loadtest.sh --smoke
