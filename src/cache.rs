@@ -486,6 +486,11 @@ impl Cache {
         self.running.load(Ordering::Relaxed)
     }
 
+    /// Preparations admitted and not finished (running or waiting for a build slot).
+    pub fn builds_pending(&self) -> usize {
+        self.pending.load(Ordering::Relaxed)
+    }
+
     /// Bytes of prepared scenes in memory.
     pub fn bytes(&self) -> u64 {
         self.read().bytes

@@ -23,6 +23,7 @@ pub struct Pool {
     name: &'static str,
     admit: Arc<Semaphore>,
     run: Arc<Semaphore>,
+    capacity: usize,
     retry_after_s: u64,
 }
 
@@ -34,8 +35,16 @@ impl Pool {
             name,
             admit: Arc::new(Semaphore::new(concurrency + queue)),
             run: Arc::new(Semaphore::new(concurrency)),
+            capacity: concurrency + queue,
             retry_after_s,
         }
+    }
+
+    /// Work admitted and not finished: running, or waiting for a slot. Work whose request
+    /// has gone away counts until it has noticed its cancel flag and returned (the
+    /// `armplan_pool_in_flight` gauge).
+    pub fn in_flight(&self) -> usize {
+        self.capacity.saturating_sub(self.admit.available_permits())
     }
 
     /// Runs `f` on a blocking thread once a slot is free.

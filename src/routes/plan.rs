@@ -93,6 +93,9 @@ pub(super) async fn batch(
             queries
                 .iter()
                 .enumerate()
+                // A client that went away gets no answer: the queries not started yet
+                // are not run at all (each would still resolve its endpoints).
+                .take_while(|_| !flag.load(std::sync::atomic::Ordering::Relaxed))
                 .map(|(i, (start, goal))| {
                     let started = Instant::now();
                     let term = Termination::after(timeout).with_cancel(flag.clone());

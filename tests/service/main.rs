@@ -6,6 +6,8 @@ mod common;
 mod cache;
 mod contract;
 mod errors;
+mod fuzz;
 mod hash;
 mod lifecycle;
+mod limits;
 mod routes;
