@@ -75,6 +75,8 @@ pub struct BuildLimits {
     pub queue: usize,
     /// `Retry-After` of `503` answers (seconds).
     pub retry_after_s: u64,
+    /// Injected faults (debug builds only).
+    pub faults: crate::config::Faults,
 }
 
 /// The cache (see the module documentation).
@@ -299,8 +301,15 @@ impl Cache {
                 let store = self.store.clone();
                 let scene = input.scene.clone();
                 let cancel = flight.cancel.clone();
+                let faults = self.limits.faults;
                 let joined = tokio::task::spawn_blocking(move || {
                     let _slot = slot;
+                    if cfg!(debug_assertions) && faults.panic_on_seed == Some(scene.params().seed) {
+                        panic!(
+                            "injected fault: a build of seed {} panics",
+                            scene.params().seed
+                        );
+                    }
                     prepare_blocking(store.as_deref(), scene, cancel)
                 })
                 .await;

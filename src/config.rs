@@ -60,6 +60,30 @@ pub enum LogFormat {
     Json,
 }
 
+/// Faults injected on purpose, for the reliability tests (`docs/reliability.md`). Only
+/// debug builds act on them: a release build ignores them (and `armplan serve` reads
+/// them from the environment only in debug builds).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Faults {
+    /// A build of a scene whose `roadmap.seed` is this value panics (environment
+    /// `ARMPLAN_FAULT_PANIC_SEED`, debug builds only).
+    pub panic_on_seed: Option<u64>,
+}
+
+impl Faults {
+    /// The faults named by the environment (always none in a release build).
+    pub fn from_env() -> Self {
+        if !cfg!(debug_assertions) {
+            return Self::default();
+        }
+        Self {
+            panic_on_seed: std::env::var("ARMPLAN_FAULT_PANIC_SEED")
+                .ok()
+                .and_then(|v| v.parse().ok()),
+        }
+    }
+}
+
 /// Everything the service needs to run.
 #[derive(Clone, Debug)]
 pub struct Config {
@@ -79,6 +103,8 @@ pub struct Config {
     pub plan_queue: usize,
     /// The `Retry-After` hint of `503` answers (seconds).
     pub retry_after_s: u64,
+    /// Injected faults (tests only; ignored by release builds).
+    pub faults: Faults,
 }
 
 impl Default for Config {
@@ -92,6 +118,7 @@ impl Default for Config {
             plan_concurrency: default_parallelism() * 2,
             plan_queue: 256,
             retry_after_s: 2,
+            faults: Faults::default(),
         }
     }
 }
@@ -184,6 +211,7 @@ impl ServeArgs {
             plan_concurrency: self.plan_concurrency.unwrap_or(d.plan_concurrency).max(1),
             plan_queue: self.plan_queue,
             retry_after_s: d.retry_after_s,
+            faults: Faults::from_env(),
         }
     }
 }

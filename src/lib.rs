@@ -88,6 +88,7 @@ impl AppState {
                 concurrency: config.build_concurrency,
                 queue: config.build_queue,
                 retry_after_s: config.retry_after_s,
+                faults: config.faults,
             },
         );
         let plans = Pool::new(

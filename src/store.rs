@@ -80,7 +80,9 @@ impl Store {
         let probe = dir.join(".armplan-write-probe");
         let writable = std::fs::write(&probe, b"ok").is_ok();
         let _ = std::fs::remove_file(&probe);
-        if !writable {
+        if writable {
+            remove_stale_temporaries(dir);
+        } else {
             tracing::warn!(dir = %dir.display(),
                 "the data directory is not writable; stored roadmaps are read, new ones stay in memory only");
         }
@@ -232,12 +234,46 @@ impl Store {
     }
 }
 
+/// Whether `name` is a temporary file of an atomic write (`.{file}.tmp-{pid}-{n}`):
+/// never read as a roadmap or scene, and left behind only by a process that died during
+/// the write.
+pub fn is_temporary(name: &str) -> bool {
+    name.starts_with('.') && name.contains(".tmp-")
+}
+
+/// Deletes the temporary files of writes cut short (a crash, `kill -9`, power loss) by an
+/// earlier process. A data directory belongs to one server process at a time, so at
+/// start none of them is being written.
+fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else { continue };
+        if is_temporary(name) {
+            match std::fs::remove_file(entry.path()) {
+                Ok(()) => tracing::info!(
+                    file = name,
+                    "removed the temporary file of an interrupted store write"
+                ),
+                Err(e) => {
+                    tracing::warn!(file = name, error = %e, "could not remove a stale temporary file")
+                }
+            }
+        }
+    }
+}
+
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, synced,
 /// then renamed over `path`.
 fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("file");
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    // Unique per call (see `storage::save_atomic`).
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    let tmp = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -253,6 +289,14 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn temporaries_are_told_apart_from_store_files() {
+        assert!(is_temporary(".0123.roadmap.tmp-41-0"));
+        assert!(is_temporary(".0123.scene.json.tmp-41-7"));
+        assert!(!is_temporary("0123456789abcdef0123456789abcdef.roadmap"));
+        assert!(!is_temporary(".armplan-write-probe"));
+    }
 
     #[test]
     fn only_hex_ids_name_files() {

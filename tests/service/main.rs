@@ -6,6 +6,7 @@ mod common;
 mod cache;
 mod contract;
 mod errors;
+mod faults;
 mod fuzz;
 mod hash;
 mod lifecycle;

@@ -388,7 +388,11 @@ pub fn save_atomic(path: &Path, roadmap: &Roadmap, hash: &[u8; 32]) -> io::Resul
         .file_name()
         .and_then(|n| n.to_str())
         .unwrap_or("roadmap");
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    // Unique per call: two writes of one path (a scene deleted and rebuilt while its
+    // first write runs) must not share, truncate or rename each other's temporary file.
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
     let result = (|| {
         let file = std::fs::File::create(&tmp)?;
         let mut w = io::BufWriter::with_capacity(1 << 20, file);

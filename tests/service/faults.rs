@@ -1,0 +1,447 @@
+//! Faults: the server killed (`kill -9`, a real `armplan` process) while it writes a
+//! roadmap, a full disk and a read-only data directory (small tmpfs mounts; skipped with a
+//! note where mounting is not allowed), and a panic inside a build.
+
+use std::io::Read;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use armplan::config::{Config, Faults};
+use serde_json::{Value, json};
+
+use crate::common::*;
+
+/// A real `armplan serve` process on a free loopback port, its log in a file.
+struct Server {
+    child: Child,
+    addr: SocketAddr,
+    log: PathBuf,
+}
+
+impl Server {
+    fn start(data: &Path, log: &Path, extra: &[&str]) -> Self {
+        Self::spawn(Some(data), log, extra, &[])
+    }
+
+    /// `armplan serve` over `data` (none: `--no-store`) with `extra` flags and `envs`.
+    fn spawn(data: Option<&Path>, log: &Path, extra: &[&str], envs: &[(&str, &str)]) -> Self {
+        let file = std::fs::File::create(log).unwrap();
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_armplan"));
+        cmd.arg("serve")
+            .args(["--listen", "127.0.0.1:0", "--log-format", "json"]);
+        match data {
+            Some(d) => cmd.arg("--data-dir").arg(d),
+            None => cmd.arg("--no-store"),
+        };
+        let child = cmd
+            .args(extra)
+            .envs(envs.iter().copied())
+            .env_remove("RUST_LOG")
+            .stdout(Stdio::null())
+            .stderr(Stdio::from(file))
+            .spawn()
+            .unwrap();
+        let deadline = Instant::now() + Duration::from_secs(30);
+        loop {
+            let text = std::fs::read_to_string(log).unwrap_or_default();
+            if let Some(addr) = text
+                .lines()
+                .filter(|l| l.contains("armplan listening"))
+                .find_map(|l| serde_json::from_str::<Value>(l).ok())
+                .and_then(|v| v["listen"].as_str().map(str::to_owned))
+            {
+                return Self {
+                    child,
+                    addr: addr.parse().unwrap(),
+                    log: log.to_owned(),
+                };
+            }
+            assert!(
+                Instant::now() < deadline,
+                "the server did not start: {text}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    async fn call(&self, method: &str, path: &str, body: Option<&Value>) -> (u16, Value) {
+        let (status, text) = http(self.addr, method, path, body).await;
+        (status, serde_json::from_str(&text).unwrap_or(Value::Null))
+    }
+
+    fn log(&self) -> String {
+        let mut s = String::new();
+        std::fs::File::open(&self.log)
+            .unwrap()
+            .read_to_string(&mut s)
+            .unwrap();
+        s
+    }
+
+    /// SIGKILL: no shutdown, no flush.
+    fn kill(mut self) {
+        self.child.kill().unwrap();
+        self.child.wait().unwrap();
+    }
+
+    /// SIGTERM, and the exit status.
+    fn stop(mut self) -> std::process::ExitStatus {
+        Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status()
+            .unwrap();
+        self.child.wait().unwrap()
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+async fn wait_ready(server: &Server, id: &str) {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let (_, body) = server.call("GET", &format!("/v1/scenes/{id}"), None).await;
+        if body["status"] == "ready" {
+            return;
+        }
+        assert!(Instant::now() < deadline, "{id} never became ready");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    v.sort();
+    v
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn kill_9_during_a_store_write_loses_no_other_roadmap() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let log = dir.path().join("server.log");
+    let kept = paper(SMALL);
+    // Large tables (1,500 samples x 2 sheets: 54 MB): the write takes a while.
+    let big = paper(1500);
+    let plan = |s: &Value| plan_body(s, &paper_start(), &paper_goal());
+    let server = Server::start(&data, &log, &[]);
+    let (status, body) = server.call("POST", "/v1/plan", Some(&plan(&kept))).await;
+    assert_eq!(status, 200, "{body}");
+    let kept_id = body["scene_id"].as_str().unwrap().to_owned();
+    let (status, body) = server.call("POST", "/v1/scenes", Some(&big)).await;
+    assert_eq!(status, 202, "{body}");
+    let big_id = body["scene_id"].as_str().unwrap().to_owned();
+    // Kill it the moment the big roadmap's temporary file appears: mid-write.
+    let deadline = Instant::now() + Duration::from_secs(300);
+    let tmp = loop {
+        if let Some(f) = files(&data)
+            .into_iter()
+            .find(|f| armplan::store::is_temporary(f) && f.contains(&big_id))
+        {
+            break f;
+        }
+        assert!(Instant::now() < deadline, "no store write seen");
+        std::thread::sleep(Duration::from_millis(1));
+    };
+    server.kill();
+    let after_kill = files(&data);
+    eprintln!("kill -9 during the write of {tmp}: left {after_kill:?}");
+    assert!(
+        after_kill.iter().any(|f| armplan::store::is_temporary(f)),
+        "killed mid-write: {after_kill:?}"
+    );
+    assert!(
+        !after_kill.contains(&format!("{big_id}.scene.json")),
+        "the scene file marks a complete entry and is written last"
+    );
+
+    // Restart: the interrupted write is cleaned up and never read; the other roadmap
+    // loads; the big scene rebuilds (by value) and is stored whole this time.
+    let server = Server::start(&data, &log, &[]);
+    assert!(
+        files(&data)
+            .iter()
+            .all(|f| !armplan::store::is_temporary(f)),
+        "stale temporary files were removed: {:?}",
+        files(&data)
+    );
+    let by_id = json!({"scene_id": kept_id, "start": paper_start(), "goal": paper_goal()});
+    let (status, body) = server.call("POST", "/v1/plan", Some(&by_id)).await;
+    assert_eq!(
+        (status, body["cache"].as_str()),
+        (200, Some("loaded")),
+        "{body}"
+    );
+    check_path(&kept, &body["path"]);
+    let (status, body) = server.call("POST", "/v1/plan", Some(&plan(&big))).await;
+    assert_eq!(status, 200, "{body}");
+    assert!(
+        ["built", "loaded"].contains(&body["cache"].as_str().unwrap()),
+        "{body}"
+    );
+    check_path(&big, &body["path"]);
+    wait_ready(&server, &big_id).await;
+    assert!(server.stop().success(), "graceful stop");
+    let stored = files(&data);
+    assert!(
+        stored.contains(&format!("{big_id}.scene.json")),
+        "{stored:?}"
+    );
+    assert!(stored.contains(&format!("{kept_id}.roadmap")), "{stored:?}");
+    // A third start loads both without a build.
+    let server = Server::start(&data, &log, &[]);
+    let (_, body) = server.call("POST", "/v1/plan", Some(&plan(&big))).await;
+    assert_eq!(body["cache"], "loaded", "{body}");
+    let (_, body) = server.call("POST", "/v1/plan", Some(&by_id)).await;
+    assert_eq!(body["cache"], "loaded", "{body}");
+    assert!(!server.log().contains("\"level\":\"ERROR\""));
+}
+
+/// A tmpfs of `size` mounted on a fresh directory (unmounted on drop), or `None` where
+/// mounting is not allowed (not root, no `mount`).
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    fn mount(at: &Path, size: &str) -> Option<Self> {
+        std::fs::create_dir_all(at).unwrap();
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(at)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        if !ok {
+            eprintln!("SKIPPED: cannot mount a tmpfs here (needs root)");
+        }
+        ok.then(|| Self(at.to_owned()))
+    }
+
+    fn remount_read_only(&self) {
+        assert!(
+            Command::new("mount")
+                .args(["-o", "remount,ro"])
+                .arg(&self.0)
+                .status()
+                .unwrap()
+                .success()
+        );
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg("-l").arg(&self.0).status();
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_full_disk_degrades_to_memory_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    // 1 MiB: room for a small roadmap (~0.3 MB), not for the 300-sample one (~2.5 MB).
+    let Some(_fs) = Tmpfs::mount(&data, "1m") else {
+        return;
+    };
+    let log = dir.path().join("server.log");
+    let server = Server::start(&data, &log, &[]);
+    let small = paper(100);
+    let large = paper(SMALL);
+    let plan = |s: &Value| plan_body(s, &paper_start(), &paper_goal());
+    for (scene, round) in [(&small, 1), (&large, 1), (&large, 2)] {
+        let (status, body) = server.call("POST", "/v1/plan", Some(&plan(scene))).await;
+        assert_eq!(status, 200, "round {round}: {body}");
+        check_path(scene, &body["path"]);
+    }
+    // Let the write of the large roadmap fail.
+    let id = |s: &Value| {
+        armplan::convert::scene(
+            &serde_json::from_value(s.clone()).unwrap(),
+            "",
+            &armplan::config::Limits::default(),
+            u64::MAX,
+        )
+        .unwrap()
+        .scene
+        .hash()
+        .id()
+    };
+    let (small_id, large_id) = (id(&small), id(&large));
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !server.log().contains("could not store the roadmap") {
+        assert!(Instant::now() < deadline, "no warning: {}", server.log());
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    let (_, metrics) = http(server.addr, "GET", "/metrics", None).await;
+    assert!(
+        !metrics.contains("armplan_store_errors_total 0"),
+        "{metrics}"
+    );
+    // Served from memory (a hit), the failed write cleaned up.
+    let (_, body) = server.call("POST", "/v1/plan", Some(&plan(&large))).await;
+    assert_eq!(body["cache"], "hit");
+    let stored = files(&data);
+    assert!(
+        stored.iter().all(|f| !armplan::store::is_temporary(f)),
+        "{stored:?}"
+    );
+    assert!(
+        stored.contains(&format!("{small_id}.roadmap")),
+        "{stored:?}"
+    );
+    assert!(
+        !stored.contains(&format!("{large_id}.scene.json")),
+        "{stored:?}"
+    );
+    let (status, _) = server.call("GET", "/healthz", None).await;
+    assert_eq!(status, 200);
+    assert!(server.stop().success(), "graceful stop with a full disk");
+    // Restart on the full disk: the small scene loads, the large one rebuilds.
+    let server = Server::start(&data, &log, &[]);
+    let (_, body) = server.call("POST", "/v1/plan", Some(&plan(&small))).await;
+    assert_eq!(body["cache"], "loaded", "{body}");
+    let (_, body) = server.call("POST", "/v1/plan", Some(&plan(&large))).await;
+    assert_eq!(body["cache"], "built", "{body}");
+    drop(server);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_read_only_data_dir_serves_stored_roadmaps_and_keeps_new_ones_in_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let Some(fs) = Tmpfs::mount(&data, "16m") else {
+        return;
+    };
+    let log = dir.path().join("server.log");
+    let stored = paper(100);
+    let fresh = paper(120);
+    let plan = |s: &Value| plan_body(s, &paper_start(), &paper_goal());
+    {
+        let server = Server::start(&data, &log, &[]);
+        let (status, _) = server.call("POST", "/v1/plan", Some(&plan(&stored))).await;
+        assert_eq!(status, 200);
+        assert!(server.stop().success());
+    }
+    fs.remount_read_only();
+    let server = Server::start(&data, &log, &[]);
+    assert!(
+        server.log().contains("not writable"),
+        "a warning at start: {}",
+        server.log()
+    );
+    let (_, body) = server.call("POST", "/v1/plan", Some(&plan(&stored))).await;
+    assert_eq!(body["cache"], "loaded", "{body}");
+    let (status, body) = server.call("POST", "/v1/plan", Some(&plan(&fresh))).await;
+    assert_eq!(
+        (status, body["cache"].as_str()),
+        (200, Some("built")),
+        "{body}"
+    );
+    check_path(&fresh, &body["path"]);
+    let (_, body) = server.call("POST", "/v1/plan", Some(&plan(&fresh))).await;
+    assert_eq!(body["cache"], "hit");
+    // DELETE cannot remove the stored files, but evicts from memory and answers.
+    let (status, _) = server.call("GET", "/readyz", None).await;
+    assert_eq!(status, 200);
+    assert!(
+        server.stop().success(),
+        "graceful stop on a read-only store"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_panic_inside_a_build_fails_that_build_with_500_and_nothing_else() {
+    const SEED: u64 = 0xdead;
+    let (app, state) = service(Config {
+        faults: Faults {
+            panic_on_seed: Some(SEED),
+        },
+        ..config(None)
+    });
+    let doomed = json!({"robot": "pi-5dof", "roadmap": {"samples": 50, "seed": SEED}});
+    for _ in 0..2 {
+        let r = call(
+            &app,
+            "POST",
+            "/v1/plan",
+            Some(&plan_body(&doomed, &paper_start(), &paper_goal())),
+        )
+        .await;
+        assert_eq!(r.status, 500, "{:?}", r.body);
+        assert_eq!(r.code(), "internal");
+        assert!(!r.body["detail"].as_str().unwrap().contains("injected"));
+    }
+    // Not stuck as building; the pool's slot came back; others build and plan.
+    let id = call(&app, "POST", "/v1/scenes", Some(&doomed)).await.body["scene_id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
+    assert_eq!(
+        r.status, 404,
+        "a panicked build leaves no trace: {:?}",
+        r.body
+    );
+    assert_eq!(state.cache().builds_pending(), 0);
+    assert_eq!(state.cache().builds_running(), 0);
+    let scene = paper(SMALL);
+    let r = call(
+        &app,
+        "POST",
+        "/v1/plan",
+        Some(&plan_body(&scene, &paper_start(), &paper_goal())),
+    )
+    .await;
+    assert_eq!(r.status, 200);
+    check_path(&scene, &r.body["path"]);
+    assert_eq!(call(&app, "GET", "/healthz", None).await.status, 200);
+    let metrics = call(&app, "GET", "/metrics", None).await.body;
+    assert!(
+        metrics
+            .as_str()
+            .unwrap()
+            .contains("armplan_builds_total{outcome=\"error\"} 3"),
+        "{metrics}"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_panic_inside_a_build_is_contained_in_a_real_process() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("server.log");
+    let server = Server::spawn(None, &log, &[], &[("ARMPLAN_FAULT_PANIC_SEED", "57005")]);
+    let doomed = json!({"robot": "pi-5dof", "roadmap": {"samples": 50, "seed": 57005}});
+    let (status, body) = server
+        .call(
+            "POST",
+            "/v1/plan",
+            Some(&plan_body(&doomed, &paper_start(), &paper_goal())),
+        )
+        .await;
+    assert_eq!((status, body["code"].as_str()), (500, Some("internal")));
+    let (status, _) = server
+        .call(
+            "POST",
+            "/v1/plan",
+            Some(&plan_body(&paper(SMALL), &paper_start(), &paper_goal())),
+        )
+        .await;
+    assert_eq!(status, 200);
+    assert!(
+        server.log().contains("injected fault"),
+        "the panic is logged"
+    );
+    assert!(
+        server.stop().success(),
+        "the process survived and stops cleanly"
+    );
+}
