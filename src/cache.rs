@@ -22,7 +22,7 @@
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, RwLock};
+use std::sync::{Arc, Mutex, RwLock};
 use std::time::{Duration, Instant};
 
 use armplan_api::{self as wire, BuildState, CacheOutcome, ProblemCode, SceneStatus};
@@ -94,6 +94,10 @@ pub struct Cache {
     running: AtomicUsize,
     /// Store writes in progress.
     saving: AtomicUsize,
+    /// Scenes whose store write is in progress, and whether each was deleted meanwhile
+    /// (then the writer deletes what it wrote). Entered under the `inner` write lock
+    /// that publishes the roadmap, so a `DELETE` sees either no roadmap or this mark.
+    writes: Mutex<HashMap<String, bool>>,
 }
 
 /// A scene's state in the cache or the store.
@@ -125,6 +129,7 @@ impl Cache {
             pending: AtomicUsize::new(0),
             running: AtomicUsize::new(0),
             saving: AtomicUsize::new(0),
+            writes: Mutex::default(),
         })
     }
 
@@ -341,6 +346,9 @@ impl Cache {
                     inner.ready += 1;
                     self.evict(&mut inner, &id);
                     self.metrics.cache_size(inner.bytes, inner.ready);
+                    if how == CacheOutcome::Built && self.store.is_some() {
+                        lock(&self.writes).insert(id.clone(), false);
+                    }
                     Ok((prepared, how))
                 }
                 Ok(_) | Err(Failure::Cancelled) => {
@@ -401,8 +409,14 @@ impl Cache {
         flight.result.send_replace(Some(result));
         if let Some((store, prepared)) = to_save {
             let canonical = input.canonical;
+            let cache = self.clone();
+            let written = id.clone();
             let joined = tokio::task::spawn_blocking(move || {
                 store.save(&canonical, prepared.scene(), prepared.roadmap());
+                // Deleted while we wrote: the DELETE may have found no file yet.
+                if lock(&cache.writes).remove(&written) == Some(true) {
+                    store.remove(&written);
+                }
             })
             .await;
             if let Err(e) = joined {
@@ -463,6 +477,9 @@ impl Cache {
                     inner.bytes -= r.bytes;
                     inner.ready -= 1;
                     self.metrics.cache_size(inner.bytes, inner.ready);
+                    if let Some(deleted) = lock(&self.writes).get_mut(id) {
+                        *deleted = true;
+                    }
                     true
                 }
                 Some(Entry::Building(f)) => {
@@ -500,6 +517,11 @@ impl Cache {
         self.pending.load(Ordering::Relaxed)
     }
 
+    /// Roadmaps being written to the store now.
+    pub fn store_writes(&self) -> usize {
+        self.saving.load(Ordering::Relaxed)
+    }
+
     /// Bytes of prepared scenes in memory.
     pub fn bytes(&self) -> u64 {
         self.read().bytes
@@ -530,6 +552,10 @@ impl Cache {
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
     }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 enum Started {

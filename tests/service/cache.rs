@@ -228,3 +228,36 @@ async fn an_unwritable_data_dir_degrades_to_memory_only() {
     assert_eq!(r.status, 200);
     assert_eq!(r.body["cache"], "built");
 }
+
+/// Regression: a `DELETE` that landed while the scene's roadmap was being written to the
+/// store found no file yet, and the write then put the scene back: `GET` after the `204`
+/// said `ready` (seen in the soak, 22 of 262 deletions), and a restart served it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_scene_deleted_during_its_store_write_stays_deleted() {
+    let dir = tempfile::tempdir().unwrap();
+    let (app, state) = service(config(Some(dir.path())));
+    // Large tables: the write takes tens of milliseconds.
+    let scene = paper(1500);
+    let id = call(&app, "POST", "/v1/scenes", Some(&scene)).await.body["scene_id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    while state.cache().store_writes() == 0 {
+        assert!(std::time::Instant::now() < deadline, "no store write seen");
+        tokio::time::sleep(Duration::from_micros(200)).await;
+    }
+    let r = call(&app, "DELETE", &format!("/v1/scenes/{id}"), None).await;
+    assert_eq!(r.status, 204);
+    assert!(state.cache().flush(Duration::from_secs(60)).await);
+    let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
+    assert_eq!(r.status, 404, "deleted, yet {:?}", r.body);
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert!(left.is_empty(), "files left: {left:?}");
+    let (app, _) = service(config(Some(dir.path())));
+    let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
+    assert_eq!(r.status, 404);
+}
