@@ -39,6 +39,38 @@ use crate::store::{self, Store};
 /// Failed builds remembered for status reports.
 const MAX_FAILED: usize = 1024;
 
+/// Niceness of the build threads (Linux; 0 is the default, 19 the lowest). Builds run on
+/// their own thread pool, one thread per core, at this lower priority: they take the CPU
+/// that plans leave, so a build in progress does not stretch the latency of plans on
+/// prepared scenes (the soak's criterion: p99 within 3x of the unloaded value).
+pub const BUILD_NICENESS: i32 = 10;
+
+/// The pool that runs builds (see [`BUILD_NICENESS`]); `None` (the global pool, normal
+/// priority) if it cannot be made.
+fn build_pool() -> Option<Arc<rayon::ThreadPool>> {
+    rayon::ThreadPoolBuilder::new()
+        .thread_name(|i| format!("armplan-build-{i}"))
+        .start_handler(|_| lower_priority())
+        .build()
+        .map(Arc::new)
+        .map_err(
+            |e| tracing::warn!(error = %e, "no build thread pool; builds run at normal priority"),
+        )
+        .ok()
+}
+
+/// Lowers the calling thread's priority to [`BUILD_NICENESS`].
+fn lower_priority() {
+    use thread_priority::{ThreadPriority, ThreadPriorityValue};
+    // The crate maps its 0..=99 onto niceness 19..=-20: 22 is niceness 10.
+    let value = ThreadPriorityValue::try_from(22u8).expect("22 is in 0..=99");
+    if let Err(e) =
+        thread_priority::set_current_thread_priority(ThreadPriority::Crossplatform(value))
+    {
+        tracing::warn!(error = ?e, "could not lower the priority of a build thread");
+    }
+}
+
 /// What a preparation produced: the prepared scene and where it came from.
 type Outcome = Result<(Arc<Prepared>, CacheOutcome), Error>;
 
@@ -98,6 +130,8 @@ pub struct Cache {
     /// (then the writer deletes what it wrote). Entered under the `inner` write lock
     /// that publishes the roadmap, so a `DELETE` sees either no roadmap or this mark.
     writes: Mutex<HashMap<String, bool>>,
+    /// The build threads.
+    pool: Option<Arc<rayon::ThreadPool>>,
 }
 
 /// A scene's state in the cache or the store.
@@ -130,6 +164,7 @@ impl Cache {
             running: AtomicUsize::new(0),
             saving: AtomicUsize::new(0),
             writes: Mutex::default(),
+            pool: build_pool(),
         })
     }
 
@@ -307,15 +342,26 @@ impl Cache {
                 let scene = input.scene.clone();
                 let cancel = flight.cancel.clone();
                 let faults = self.limits.faults;
+                let pool = self.pool.clone();
                 let joined = tokio::task::spawn_blocking(move || {
                     let _slot = slot;
-                    if cfg!(debug_assertions) && faults.panic_on_seed == Some(scene.params().seed) {
-                        panic!(
-                            "injected fault: a build of seed {} panics",
-                            scene.params().seed
-                        );
+                    let work = move || {
+                        if cfg!(debug_assertions)
+                            && faults.panic_on_seed == Some(scene.params().seed)
+                        {
+                            panic!(
+                                "injected fault: a build of seed {} panics",
+                                scene.params().seed
+                            );
+                        }
+                        prepare_blocking(store.as_deref(), scene, cancel)
+                    };
+                    // On the build pool; a panic there comes back here, and on to the
+                    // join handle.
+                    match pool {
+                        Some(pool) => pool.install(work),
+                        None => work(),
                     }
-                    prepare_blocking(store.as_deref(), scene, cancel)
                 })
                 .await;
                 self.running.fetch_sub(1, Ordering::Relaxed);
@@ -633,5 +679,37 @@ pub fn status(id: &str, lookup: Lookup) -> SceneStatus {
             stats: None,
             error: Some(problem),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The niceness of the calling thread, from `/proc` (Linux).
+    fn niceness() -> Option<i32> {
+        let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+        // Fields after the command name: state is field 3, nice field 19.
+        let rest = stat.rsplit_once(") ")?.1;
+        rest.split(' ').nth(16)?.parse().ok()
+    }
+
+    #[test]
+    fn builds_run_at_a_lower_priority() {
+        let Some(normal) = niceness() else {
+            return; // not Linux
+        };
+        let pool = build_pool().expect("a build pool");
+        assert_eq!(pool.current_num_threads(), rayon::current_num_threads());
+        let in_pool = pool.install(|| rayon::broadcast(|_| niceness().unwrap()));
+        assert!(
+            in_pool.iter().all(|&n| n == BUILD_NICENESS.max(normal)),
+            "{in_pool:?}"
+        );
+        assert_eq!(
+            niceness(),
+            Some(normal),
+            "the caller's priority is untouched"
+        );
     }
 }

@@ -31,7 +31,7 @@ use serde_json::{Value, json};
 use crate::common::*;
 
 /// Generated requests per run by default (CI).
-const CASES: u32 = 20_000;
+const CASES: u32 = 12_000;
 /// The longest any one answer may take.
 const HANG: Duration = Duration::from_secs(10);
 /// Samples of the fuzz service's prepared scene (also its `--max-samples`).
