@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # THE test command of armplan (CI runs exactly this, via .ci/run).
 #
-#  1. format, lints, the workspace's tests;
+#  1. format, lints, the workspace's tests; the fuzz test of request bodies on its own, so
+#     that its execution count shows (docs/reliability.md);
 #  2. the release build, as the Dockerfile builds it;
 #  3. the server started as the Dockerfile runs it (loopback, free port, temp data dir),
 #     `/healthz` awaited, `armplan healthcheck` (the image's HEALTHCHECK) run;
 #  4. schemathesis against openapi.yaml and the live server (bounded: a few minutes);
 #  5. hadolint on the Dockerfile;
-#  6. the server stopped with SIGTERM (it must exit 0: graceful shutdown).
+#  6. the server stopped with SIGTERM (it must exit 0: graceful shutdown);
+#  7. the short soak (scripts/soak.sh: 45 s of mixed load, every path re-verified by an
+#     independent checker, memory and latency bounds).
 #
 # Needs: the Rust toolchain, python3 with venv, curl; network access to crates.io and PyPI
 # only. Python tools go into a virtualenv under target/ (not the system).
@@ -24,7 +27,10 @@ step "cargo clippy (deny warnings)"
 cargo clippy --workspace --all-targets -- -D warnings
 
 step "cargo test --workspace"
-cargo test --workspace
+cargo test --workspace -- --skip fuzz_every_body_gets_a_documented_answer
+
+step "fuzz: request bodies through the router (ARMPLAN_FUZZ_CASES, default 12000)"
+cargo test -p armplan --test service fuzz_every_body_gets_a_documented_answer -- --nocapture
 
 step "release build (the Dockerfile's build step)"
 cargo build --release --locked --bin armplan
@@ -91,5 +97,8 @@ if ! wait "$SERVER"; then
 fi
 trap - EXIT
 rm -rf "$DATA"
+
+step "soak, short (the long one: bash scripts/soak.sh --duration 1800)"
+bash scripts/soak.sh --duration 45
 
 step "all passed in $((SECONDS - started)) s"

@@ -43,6 +43,12 @@ impl Server {
             .stderr(Stdio::from(file))
             .spawn()
             .unwrap();
+        // Owned at once, so that a failed start still kills and reaps it (`Drop`).
+        let mut server = Self {
+            child,
+            addr: SocketAddr::from(([127, 0, 0, 1], 0)),
+            log: log.to_owned(),
+        };
         let deadline = Instant::now() + Duration::from_secs(30);
         loop {
             let text = std::fs::read_to_string(log).unwrap_or_default();
@@ -52,11 +58,8 @@ impl Server {
                 .find_map(|l| serde_json::from_str::<Value>(l).ok())
                 .and_then(|v| v["listen"].as_str().map(str::to_owned))
             {
-                return Self {
-                    child,
-                    addr: addr.parse().unwrap(),
-                    log: log.to_owned(),
-                };
+                server.addr = addr.parse().unwrap();
+                return server;
             }
             assert!(
                 Instant::now() < deadline,

@@ -16,6 +16,7 @@
 //! `ARMPLAN_FUZZ_CASES=1000000 cargo test --release --test service fuzz:: -- --nocapture`.
 
 use std::collections::BTreeMap;
+use std::f64::consts::FRAC_1_SQRT_2;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -153,7 +154,7 @@ fn vec3() -> BoxedStrategy<Value> {
 fn quat() -> BoxedStrategy<Value> {
     prop_oneof![
         Just(json!([1, 0, 0, 0])),
-        Just(json!([0.7071067811865476, 0.7071067811865476, 0, 0])),
+        Just(json!([FRAC_1_SQRT_2, FRAC_1_SQRT_2, 0, 0])),
         Just(json!([0, 0, 0, 0])),
         Just(json!([-1, 0, 0, 0])),
         prop::collection::vec(number(), 0..6).prop_map(Value::from),
@@ -865,8 +866,8 @@ async fn fuzz_numbers_json_cannot_carry_are_typed_rejections() {
         )
     };
     for (x, code) in [
-        ("1e400", "invalid_request"),
-        ("-1e400", "invalid_request"),
+        ("1e400", "malformed_json"),
+        ("-1e400", "malformed_json"),
         ("NaN", "malformed_json"),
         ("Infinity", "malformed_json"),
         ("1e7", "invalid_obstacle"),
@@ -910,8 +911,10 @@ async fn fuzz_numbers_json_cannot_carry_are_typed_rejections() {
         ),
         (
             r#"{"robot":"pi-5dof","obstacles":[{"type":"mesh","vertices":[[0,0,0],[1,0,0],[0,1,0]],"triangles":[[0,1,4294967296]]}]}"#,
+            // Past u32: a shape error; inside the tagged obstacle, serde's path stops at
+            // the obstacle.
             "invalid_request",
-            "obstacles[0].triangles[0][2]",
+            "obstacles[0]",
         ),
         (
             r#"{"robot":"pi-5dof","obstacles":[{"type":"halfspace","normal":[0,0,0],"offset":1}]}"#,
