@@ -1206,9 +1206,12 @@ components:
           minimum: 0
           default: 1000
         step:
-          description: Refining step, the largest joint difference between adjacent waypoints (radians).
+          description: |
+            Refining step, the largest joint difference between adjacent waypoints (radians),
+            in [0.01, 2 pi]: it bounds the number of waypoints of the answer.
           type: number
-          exclusiveMinimum: 0
+          minimum: 0.01
+          maximum: 6.283185307179586
           default: 0.8
         seed:
           description: Seed of the shortcutting RNG.

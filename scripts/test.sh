@@ -29,7 +29,7 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "cargo test --workspace"
 cargo test --workspace -- --skip fuzz_every_body_gets_a_documented_answer
 
-step "fuzz: request bodies through the router (ARMPLAN_FUZZ_CASES, default 12000)"
+step "fuzz: request bodies through the router (ARMPLAN_FUZZ_CASES, default 100000)"
 cargo test -p armplan --test service fuzz_every_body_gets_a_documented_answer -- --nocapture
 
 step "release build (the Dockerfile's build step)"

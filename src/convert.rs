@@ -371,6 +371,12 @@ pub struct PlanSettings {
     pub timeout: Duration,
 }
 
+/// Smallest `options.step` (radians). The refined path has a waypoint every `step`
+/// radians (per joint), so the step bounds the size of the answer: a path of joint
+/// length `L` has at most about `L / step` waypoints. (Found by the fuzz test: a step of
+/// 1e-300 made one plan allocate without bound.)
+pub const MIN_STEP: f64 = 0.01;
+
 /// Default `options.wait_ms`.
 pub const DEFAULT_WAIT_MS: u64 = 30_000;
 /// Default `options.timeout_ms`.
@@ -380,7 +386,7 @@ pub const DEFAULT_TIMEOUT_MS: u64 = 1_000;
 ///
 /// # Errors
 /// `limit_exceeded` for `options.wait_ms` or `options.timeout_ms` over the service's
-/// bounds, `invalid_params` for a `step` that is not a positive number of at most 2 pi.
+/// bounds, `invalid_params` for a `step` outside `[MIN_STEP, 2 pi]`.
 pub fn plan_options(o: &wire::PlanOptions, limits: &Limits) -> Result<PlanSettings, Error> {
     let wait_ms = o.wait_ms.unwrap_or(DEFAULT_WAIT_MS.min(limits.wait_ms));
     if wait_ms > limits.wait_ms {
@@ -406,11 +412,11 @@ pub fn plan_options(o: &wire::PlanOptions, limits: &Limits) -> Result<PlanSettin
     }
     let mut options = core::planner::PlanOptions::default();
     if let Some(step) = o.step {
-        if !(step > 0.0 && step <= std::f64::consts::TAU) {
+        if !(MIN_STEP..=std::f64::consts::TAU).contains(&step) {
             return Err(Error::field(
                 ProblemCode::InvalidParams,
                 "options.step",
-                format!("step must be in (0, 2 pi] radians, got {step}"),
+                format!("step must be in [{MIN_STEP}, 2 pi] radians, got {step}"),
             ));
         }
         options.step = step;

@@ -9,11 +9,12 @@
 //! Every answer must be one of the documented statuses: `200`/`202`, or a typed problem
 //! (`application/problem+json`, `status` and `code` agreeing) of `400`, `404`, `413`,
 //! `415` or `422`, or `503` with `Retry-After` (the bounded build pool); never `500`, never
-//! a panic, never longer than [`HANG`]. The count of executions is printed.
+//! a panic, never longer than [`HANG`], and the process never past [`RSS_LIMIT`] of
+//! resident memory. The count of executions is printed.
 //!
 //! `ARMPLAN_FUZZ_CASES` sets the number of generated requests (default [`CASES`]);
 //! `ARMPLAN_FUZZ_LOG=FILE` writes each case to `FILE` before it runs. The long run is
-//! `ARMPLAN_FUZZ_CASES=1000000 cargo test --release --test service fuzz:: -- --nocapture`.
+//! `ARMPLAN_FUZZ_CASES=2000000 cargo test --test service fuzz_every -- --nocapture`.
 
 use std::collections::BTreeMap;
 use std::f64::consts::FRAC_1_SQRT_2;
@@ -32,9 +33,12 @@ use serde_json::{Value, json};
 use crate::common::*;
 
 /// Generated requests per run by default (CI).
-const CASES: u32 = 12_000;
+const CASES: u32 = 100_000;
 /// The longest any one answer may take.
 const HANG: Duration = Duration::from_secs(10);
+/// The most resident memory the test process may reach: past it an input allocates
+/// without bound (the service's own bounds keep every request far below it).
+const RSS_LIMIT: u64 = 2 << 30;
 /// Samples of the fuzz service's prepared scene (also its `--max-samples`).
 const FUZZ_SAMPLES: usize = 48;
 
@@ -633,6 +637,11 @@ async fn request(app: &Router, route: &str, ct: &ContentType, body: Vec<u8>) -> 
         .unwrap_or_else(|_| panic!("no answer within {HANG:?}: a hang"));
     let elapsed = started.elapsed();
     assert!(elapsed < HANG, "took {elapsed:?}");
+    let rss = rss_bytes();
+    assert!(
+        rss < RSS_LIMIT,
+        "the process grew to {rss} bytes: unbounded allocation"
+    );
     let status = r.status.as_u16();
     match status {
         200 | 202 => {
@@ -660,6 +669,19 @@ async fn request(app: &Router, route: &str, ct: &ContentType, body: Vec<u8>) -> 
         }
         _ => panic!("status {status} is not a documented answer: {:?}", r.body),
     }
+}
+
+/// This process's resident memory (Linux; 0 elsewhere).
+fn rss_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<u64>().ok())
+        })
+        .map_or(0, |kb| kb * 1024)
 }
 
 struct Fuzz {
@@ -702,7 +724,7 @@ fn fuzz_every_body_gets_a_documented_answer() {
     let mut runner = TestRunner::new(RunnerConfig {
         cases,
         failure_persistence: None,
-        max_shrink_iters: 2_000,
+        max_shrink_iters: 200,
         ..RunnerConfig::default()
     });
     let started = Instant::now();
@@ -925,4 +947,38 @@ async fn fuzz_numbers_json_cannot_carry_are_typed_rejections() {
         let r = post(&app, "/v1/scenes", Some("application/json"), body.into()).await;
         assert_eq!((r.code(), r.field()), (code, field), "{body}: {:?}", r.body);
     }
+}
+
+/// Regression (found by the fuzz test, 2,000,000-case run): `options.step` was accepted
+/// down to any positive number, and the refined path has a waypoint every `step`
+/// radians: a step of 1e-300 made one plan allocate without bound (the fuzz process grew
+/// to 24 GB). The step is now at least `convert::MIN_STEP`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn fuzz_found_a_tiny_refining_step_allocated_without_bound() {
+    let (app, _) = service(config(None));
+    let scene = paper(SMALL);
+    let with_step = |step: f64| {
+        json!({"scene": scene, "start": paper_start(), "goal": paper_goal(),
+               "options": {"step": step}})
+    };
+    for step in [1e-300, f64::EPSILON, 1e-9, 0.009_999, 6.3] {
+        let started = Instant::now();
+        let r = call(&app, "POST", "/v1/plan", Some(&with_step(step))).await;
+        assert_eq!(r.code(), "invalid_params", "{step}: {:?}", r.body);
+        assert_eq!(r.field(), "options.step");
+        assert!(started.elapsed() < Duration::from_secs(30));
+    }
+    let r = call(
+        &app,
+        "POST",
+        "/v1/plan",
+        Some(&with_step(armplan::convert::MIN_STEP)),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{:?}", r.body);
+    let path = &r.body["path"];
+    let waypoints = path["waypoints"].as_array().unwrap().len() as f64;
+    let bound = path["joint_length"].as_f64().unwrap() / armplan::convert::MIN_STEP + 64.0;
+    assert!(waypoints <= bound, "{waypoints} waypoints");
+    check_path(&scene, path);
 }
