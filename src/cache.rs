@@ -17,7 +17,10 @@
 //!   kept for `GET /v1/scenes/{id}`, but it does not poison the id: the next request for
 //!   the scene starts a new build. A cancelled (deleted) or panicked build leaves no trace.
 //! - **Budget.** Publishing a roadmap evicts least-recently-used ready scenes until the
-//!   prepared bytes fit the budget; the evicted ones stay in the store. (Scenes whose
+//!   prepared bytes fit the budget; the evicted ones stay in the store. A scene whose
+//!   store write is still running is not evicted (the writer holds its memory anyway).
+//! - **Deletion.** `DELETE` removes the scene from memory and the store; if its store
+//!   write is running, the writer deletes what it wrote when it finishes. (Scenes whose
 //!   tables alone exceed the budget are refused before any work, in `convert`.)
 
 use std::collections::HashMap;
@@ -473,11 +476,15 @@ impl Cache {
     }
 
     fn evict(&self, inner: &mut Inner, keep: &str) {
+        let writing = lock(&self.writes);
         while inner.bytes > self.budget {
             let victim = inner
                 .entries
                 .iter()
                 .filter(|(k, _)| k.as_str() != keep)
+                // Not while its store write runs: the writer holds its memory anyway, and
+                // until the files are complete a request by id could not find it.
+                .filter(|(k, _)| !writing.contains_key(k.as_str()))
                 .filter_map(|(k, e)| match e {
                     Entry::Ready(r) => Some((r.last_used.load(Ordering::Relaxed), k.clone())),
                     _ => None,
@@ -518,14 +525,11 @@ impl Cache {
     pub async fn remove(&self, id: &str) -> Result<bool, Error> {
         let in_memory = {
             let mut inner = self.write();
-            match inner.entries.remove(id) {
+            let known = match inner.entries.remove(id) {
                 Some(Entry::Ready(r)) => {
                     inner.bytes -= r.bytes;
                     inner.ready -= 1;
                     self.metrics.cache_size(inner.bytes, inner.ready);
-                    if let Some(deleted) = lock(&self.writes).get_mut(id) {
-                        *deleted = true;
-                    }
                     true
                 }
                 Some(Entry::Building(f)) => {
@@ -534,7 +538,17 @@ impl Cache {
                 }
                 Some(Entry::Failed { .. }) => true,
                 None => false,
-            }
+            };
+            // Its store write still running (in memory or not): the writer deletes
+            // what it wrote.
+            let writing = match lock(&self.writes).get_mut(id) {
+                Some(deleted) => {
+                    *deleted = true;
+                    true
+                }
+                None => false,
+            };
+            known || writing
         };
         let in_store = match self.store.clone() {
             Some(store) if store::valid_id(id) => {
