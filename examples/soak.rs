@@ -3,7 +3,8 @@
 //!
 //! 1. **unloaded**: plan clients only, on prepared scenes (the baseline latency);
 //! 2. **loaded**: the same plan clients, plus builder clients that post new scenes (builds),
-//!    plan on them, delete them (some while they build) and check that they are gone.
+//!    plan on them, delete most of them (some while they build) and check that they are
+//!    gone; the rest fill the cache past its budget (eviction).
 //!
 //! Every answer must be a documented one: `2xx`, or `503` with `Retry-After` (pool or
 //! queue full); anything else is an error. Every returned path is re-verified afterwards
@@ -429,6 +430,18 @@ impl Conn {
         unreachable!()
     }
 
+    /// A `GET` whose body is text (e.g. `/metrics`).
+    async fn request_text(&mut self, path: &str) -> String {
+        let s = TcpStream::connect(self.addr).await.unwrap();
+        let mut s = BufReader::new(s);
+        let head = format!("GET {path} HTTP/1.1\r\nHost: soak\r\nConnection: close\r\n\r\n");
+        s.get_mut().write_all(head.as_bytes()).await.unwrap();
+        let mut out = String::new();
+        s.read_to_string(&mut out).await.unwrap();
+        out.split_once("\r\n\r\n")
+            .map_or(String::new(), |(_, b)| b.to_owned())
+    }
+
     async fn try_request(
         &mut self,
         method: &str,
@@ -522,6 +535,7 @@ struct Tally {
     builds_posted: u64,
     deleted: u64,
     deleted_building: u64,
+    kept: u64,
 }
 
 struct Shared {
@@ -693,6 +707,11 @@ async fn builder_client(addr: SocketAddr, shared: Arc<Shared>, seed: u64) {
                 shared.path(&scene, &a.body);
             }
         }
+        // One in three is kept: the cache fills past its budget and evicts.
+        if rng.below(3) == 0 {
+            shared.tally.lock().unwrap().kept += 1;
+            continue;
+        }
         let d = conn
             .request("DELETE", &format!("/v1/scenes/{id}"), None)
             .await;
@@ -833,6 +852,17 @@ async fn main() {
         }
     }
     let load_time = load_started.elapsed();
+    let metrics = conn.request_text("/metrics").await;
+    let metric = |name: &str| -> f64 {
+        metrics
+            .lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.rsplit(' ').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(-1.0)
+    };
+    let evictions = metric("armplan_scene_cache_total{outcome=\"eviction\"}");
+    let cache_bytes_end = metric("armplan_scene_cache_bytes");
     if let Some(s) = sampler {
         let _ = s.await;
     }
@@ -904,6 +934,9 @@ async fn main() {
         "builds_posted": tally.builds_posted,
         "deleted_after_use": tally.deleted,
         "deleted_while_building": tally.deleted_building,
+        "kept": tally.kept,
+        "evictions": evictions,
+        "cache_bytes_at_end": cache_bytes_end,
         "paths_verified": paths.len(),
         "configs_checked": configs,
         "colliding_paths": colliding.len(),
