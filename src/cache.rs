@@ -19,9 +19,12 @@
 //! - **Budget.** Publishing a roadmap evicts least-recently-used ready scenes until the
 //!   prepared bytes fit the budget; the evicted ones stay in the store. A scene whose
 //!   store write is still running is not evicted (the writer holds its memory anyway).
+//!   (Scenes whose tables alone exceed the budget are refused before any work, in
+//!   `convert`.)
 //! - **Deletion.** `DELETE` removes the scene from memory and the store; if its store
-//!   write is running, the writer deletes what it wrote when it finishes. (Scenes whose
-//!   tables alone exceed the budget are refused before any work, in `convert`.)
+//!   write is running, the writer deletes what it wrote when it finishes.
+//! - **Build threads.** Builds run on their own rayon pool at a lower CPU priority
+//!   ([`BUILD_NICENESS`]).
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
