@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # THE test command of armplan (CI runs exactly this, via .ci/run).
 #
-#  1. format, lints, the workspace's tests;
+#  1. format, lints, the workspace's tests; the fuzz test of request bodies on its own, so
+#     that its execution count shows (docs/reliability.md);
 #  2. the release build, as the Dockerfile builds it;
 #  3. the server started as the Dockerfile runs it (loopback, free port, temp data dir),
 #     `/healthz` awaited, `armplan healthcheck` (the image's HEALTHCHECK) run;
@@ -11,7 +12,9 @@
 #  7. the web viewer's end-to-end test in headless Chromium (scripts/e2e.sh);
 #  8. the load test's smoke run (bench/loadtest.sh --smoke: its own server, a few seconds
 #     of wrk load on /healthz, /v1/plan and /v1/plan/batch; fails on answers that are
-#     neither 2xx nor a documented 503, or on percentiles that do not parse).
+#     neither 2xx nor a documented 503, or on percentiles that do not parse);
+#  9. the short soak (scripts/soak.sh: 45 s of mixed load, every path re-verified by an
+#     independent checker, memory and latency bounds).
 #
 # Needs: the Rust toolchain, python3 with venv, curl; network access to crates.io, PyPI and
 # Debian's packages only (wrk, installed by the smoke run when missing). Python tools go
@@ -29,7 +32,10 @@ step "cargo clippy (deny warnings)"
 cargo clippy --workspace --all-targets -- -D warnings
 
 step "cargo test --workspace"
-cargo test --workspace
+cargo test --workspace -- --skip fuzz_every_body_gets_a_documented_answer
+
+step "fuzz: request bodies through the router (ARMPLAN_FUZZ_CASES, default 100000)"
+cargo test -p armplan --test service fuzz_every_body_gets_a_documented_answer -- --nocapture
 
 step "release build (the Dockerfile's build step)"
 cargo build --release --locked --bin armplan
@@ -102,5 +108,8 @@ SCREENSHOT=target/viewer.png bash scripts/e2e.sh
 
 step "load test smoke run (bench/loadtest.sh --smoke)"
 bash bench/loadtest.sh --smoke
+
+step "soak, short (the long one: bash scripts/soak.sh --duration 1800)"
+bash scripts/soak.sh --duration 45
 
 step "all passed in $((SECONDS - started)) s"

@@ -17,12 +17,18 @@
 //!   kept for `GET /v1/scenes/{id}`, but it does not poison the id: the next request for
 //!   the scene starts a new build. A cancelled (deleted) or panicked build leaves no trace.
 //! - **Budget.** Publishing a roadmap evicts least-recently-used ready scenes until the
-//!   prepared bytes fit the budget; the evicted ones stay in the store. (Scenes whose
-//!   tables alone exceed the budget are refused before any work, in `convert`.)
+//!   prepared bytes fit the budget; the evicted ones stay in the store. A scene whose
+//!   store write is still running is not evicted (the writer holds its memory anyway).
+//!   (Scenes whose tables alone exceed the budget are refused before any work, in
+//!   `convert`.)
+//! - **Deletion.** `DELETE` removes the scene from memory and the store; if its store
+//!   write is running, the writer deletes what it wrote when it finishes.
+//! - **Build threads.** Builds run on their own rayon pool at a lower CPU priority
+//!   ([`BUILD_NICENESS`]).
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, RwLock};
+use std::sync::{Arc, Mutex, RwLock};
 use std::time::{Duration, Instant};
 
 use armplan_api::{self as wire, BuildState, CacheOutcome, ProblemCode, SceneStatus};
@@ -38,6 +44,38 @@ use crate::store::{self, Store};
 
 /// Failed builds remembered for status reports.
 const MAX_FAILED: usize = 1024;
+
+/// Niceness of the build threads (Linux; 0 is the default, 19 the lowest). Builds run on
+/// their own thread pool, one thread per core, at this lower priority: they take the CPU
+/// that plans leave, so a build in progress does not stretch the latency of plans on
+/// prepared scenes (the soak's criterion: p99 within 3x of the unloaded value).
+pub const BUILD_NICENESS: i32 = 10;
+
+/// The pool that runs builds (see [`BUILD_NICENESS`]); `None` (the global pool, normal
+/// priority) if it cannot be made.
+fn build_pool() -> Option<Arc<rayon::ThreadPool>> {
+    rayon::ThreadPoolBuilder::new()
+        .thread_name(|i| format!("armplan-build-{i}"))
+        .start_handler(|_| lower_priority())
+        .build()
+        .map(Arc::new)
+        .map_err(
+            |e| tracing::warn!(error = %e, "no build thread pool; builds run at normal priority"),
+        )
+        .ok()
+}
+
+/// Lowers the calling thread's priority to [`BUILD_NICENESS`].
+fn lower_priority() {
+    use thread_priority::{ThreadPriority, ThreadPriorityValue};
+    // The crate maps its 0..=99 onto niceness 19..=-20: 22 is niceness 10.
+    let value = ThreadPriorityValue::try_from(22u8).expect("22 is in 0..=99");
+    if let Err(e) =
+        thread_priority::set_current_thread_priority(ThreadPriority::Crossplatform(value))
+    {
+        tracing::warn!(error = ?e, "could not lower the priority of a build thread");
+    }
+}
 
 /// What a preparation produced: the prepared scene and where it came from.
 type Outcome = Result<(Arc<Prepared>, CacheOutcome), Error>;
@@ -75,6 +113,8 @@ pub struct BuildLimits {
     pub queue: usize,
     /// `Retry-After` of `503` answers (seconds).
     pub retry_after_s: u64,
+    /// Injected faults (debug builds only).
+    pub faults: crate::config::Faults,
 }
 
 /// The cache (see the module documentation).
@@ -92,6 +132,12 @@ pub struct Cache {
     running: AtomicUsize,
     /// Store writes in progress.
     saving: AtomicUsize,
+    /// Scenes whose store write is in progress, and whether each was deleted meanwhile
+    /// (then the writer deletes what it wrote). Entered under the `inner` write lock
+    /// that publishes the roadmap, so a `DELETE` sees either no roadmap or this mark.
+    writes: Mutex<HashMap<String, bool>>,
+    /// The build threads.
+    pool: Option<Arc<rayon::ThreadPool>>,
 }
 
 /// A scene's state in the cache or the store.
@@ -123,6 +169,8 @@ impl Cache {
             pending: AtomicUsize::new(0),
             running: AtomicUsize::new(0),
             saving: AtomicUsize::new(0),
+            writes: Mutex::default(),
+            pool: build_pool(),
         })
     }
 
@@ -299,9 +347,27 @@ impl Cache {
                 let store = self.store.clone();
                 let scene = input.scene.clone();
                 let cancel = flight.cancel.clone();
+                let faults = self.limits.faults;
+                let pool = self.pool.clone();
                 let joined = tokio::task::spawn_blocking(move || {
                     let _slot = slot;
-                    prepare_blocking(store.as_deref(), scene, cancel)
+                    let work = move || {
+                        if cfg!(debug_assertions)
+                            && faults.panic_on_seed == Some(scene.params().seed)
+                        {
+                            panic!(
+                                "injected fault: a build of seed {} panics",
+                                scene.params().seed
+                            );
+                        }
+                        prepare_blocking(store.as_deref(), scene, cancel)
+                    };
+                    // On the build pool; a panic there comes back here, and on to the
+                    // join handle.
+                    match pool {
+                        Some(pool) => pool.install(work),
+                        None => work(),
+                    }
                 })
                 .await;
                 self.running.fetch_sub(1, Ordering::Relaxed);
@@ -332,6 +398,9 @@ impl Cache {
                     inner.ready += 1;
                     self.evict(&mut inner, &id);
                     self.metrics.cache_size(inner.bytes, inner.ready);
+                    if how == CacheOutcome::Built && self.store.is_some() {
+                        lock(&self.writes).insert(id.clone(), false);
+                    }
                     Ok((prepared, how))
                 }
                 Ok(_) | Err(Failure::Cancelled) => {
@@ -392,8 +461,14 @@ impl Cache {
         flight.result.send_replace(Some(result));
         if let Some((store, prepared)) = to_save {
             let canonical = input.canonical;
+            let cache = self.clone();
+            let written = id.clone();
             let joined = tokio::task::spawn_blocking(move || {
                 store.save(&canonical, prepared.scene(), prepared.roadmap());
+                // Deleted while we wrote: the DELETE may have found no file yet.
+                if lock(&cache.writes).remove(&written) == Some(true) {
+                    store.remove(&written);
+                }
             })
             .await;
             if let Err(e) = joined {
@@ -404,11 +479,15 @@ impl Cache {
     }
 
     fn evict(&self, inner: &mut Inner, keep: &str) {
+        let writing = lock(&self.writes);
         while inner.bytes > self.budget {
             let victim = inner
                 .entries
                 .iter()
                 .filter(|(k, _)| k.as_str() != keep)
+                // Not while its store write runs: the writer holds its memory anyway, and
+                // until the files are complete a request by id could not find it.
+                .filter(|(k, _)| !writing.contains_key(k.as_str()))
                 .filter_map(|(k, e)| match e {
                     Entry::Ready(r) => Some((r.last_used.load(Ordering::Relaxed), k.clone())),
                     _ => None,
@@ -449,7 +528,7 @@ impl Cache {
     pub async fn remove(&self, id: &str) -> Result<bool, Error> {
         let in_memory = {
             let mut inner = self.write();
-            match inner.entries.remove(id) {
+            let known = match inner.entries.remove(id) {
                 Some(Entry::Ready(r)) => {
                     inner.bytes -= r.bytes;
                     inner.ready -= 1;
@@ -462,7 +541,17 @@ impl Cache {
                 }
                 Some(Entry::Failed { .. }) => true,
                 None => false,
-            }
+            };
+            // Its store write still running (in memory or not): the writer deletes
+            // what it wrote.
+            let writing = match lock(&self.writes).get_mut(id) {
+                Some(deleted) => {
+                    *deleted = true;
+                    true
+                }
+                None => false,
+            };
+            known || writing
         };
         let in_store = match self.store.clone() {
             Some(store) if store::valid_id(id) => {
@@ -484,6 +573,16 @@ impl Cache {
     /// Preparations holding a build slot.
     pub fn builds_running(&self) -> usize {
         self.running.load(Ordering::Relaxed)
+    }
+
+    /// Preparations admitted and not finished (running or waiting for a build slot).
+    pub fn builds_pending(&self) -> usize {
+        self.pending.load(Ordering::Relaxed)
+    }
+
+    /// Roadmaps being written to the store now.
+    pub fn store_writes(&self) -> usize {
+        self.saving.load(Ordering::Relaxed)
     }
 
     /// Bytes of prepared scenes in memory.
@@ -516,6 +615,10 @@ impl Cache {
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
     }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 enum Started {
@@ -593,5 +696,37 @@ pub fn status(id: &str, lookup: Lookup) -> SceneStatus {
             stats: None,
             error: Some(problem),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The niceness of the calling thread, from `/proc` (Linux).
+    fn niceness() -> Option<i32> {
+        let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+        // Fields after the command name: state is field 3, nice field 19.
+        let rest = stat.rsplit_once(") ")?.1;
+        rest.split(' ').nth(16)?.parse().ok()
+    }
+
+    #[test]
+    fn builds_run_at_a_lower_priority() {
+        let Some(normal) = niceness() else {
+            return; // not Linux
+        };
+        let pool = build_pool().expect("a build pool");
+        assert_eq!(pool.current_num_threads(), rayon::current_num_threads());
+        let in_pool = pool.install(|| rayon::broadcast(|_| niceness().unwrap()));
+        assert!(
+            in_pool.iter().all(|&n| n == BUILD_NICENESS.max(normal)),
+            "{in_pool:?}"
+        );
+        assert_eq!(
+            niceness(),
+            Some(normal),
+            "the caller's priority is untouched"
+        );
     }
 }
