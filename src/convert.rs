@@ -374,8 +374,8 @@ pub struct PlanSettings {
 /// Smallest `options.step` (radians). The refined path has a waypoint every `step`
 /// radians (per joint), so the step bounds the size of the answer: a path of joint
 /// length `L` has at most about `L / step` waypoints. (Found by the fuzz test: a step of
-/// 1e-300 made one plan allocate without bound.)
-pub const MIN_STEP: f64 = 0.01;
+/// 1e-300 made one plan allocate without bound; the core now clamps to the same bound.)
+pub const MIN_STEP: f64 = armplan_core::planner::MIN_STEP;
 
 /// Default `options.wait_ms`.
 pub const DEFAULT_WAIT_MS: u64 = 30_000;

@@ -54,6 +54,10 @@ impl Endpoint {
     }
 }
 
+/// Smallest refining step (radians) the planner subdivides to: a path of joint length
+/// `L` gets at most about `L / MIN_STEP` waypoints, whatever [`PlanOptions::step`] says.
+pub const MIN_STEP: Real = 0.01;
+
 /// Query options; defaults per field.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanOptions {
@@ -61,7 +65,9 @@ pub struct PlanOptions {
     /// `false` returns the roadmap path as read from the tables.
     pub optimize: bool,
     /// Refining step: the largest per-joint difference between returned waypoints when
-    /// optimising (radians, default 0.8 as in the paper).
+    /// optimising (radians, default 0.8 as in the paper). A step below [`MIN_STEP`] (or
+    /// NaN) is taken as [`MIN_STEP`], so the number of waypoints stays bounded by the
+    /// path's joint length over [`MIN_STEP`].
     pub step: Real,
     /// Per-joint weights of the joint differences in path point optimisation (default
     /// all 1).

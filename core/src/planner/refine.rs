@@ -11,6 +11,7 @@
 //! motion the arm executes, only bounds the joint step between waypoints. It runs last
 //! because shortcuts create long segments.
 
+use super::MIN_STEP;
 use super::{PlanStats, Prepared};
 use crate::math::Real;
 use crate::roadmap::trace_length;
@@ -165,11 +166,17 @@ fn bisect(
 }
 
 /// Inserts points on the segments whose per-joint difference exceeds `step` so that no
-/// step between waypoints does.
+/// step between waypoints does. `step` is clamped to at least [`MIN_STEP`] (NaN too), so
+/// the output has at most about `joint length / MIN_STEP` points more than the input.
 pub(super) fn subdivide(path: &mut Vec<Joints>, step: Real) {
-    if step.is_nan() || step <= 0.0 || path.len() < 2 {
+    if path.len() < 2 {
         return;
     }
+    let step = if step.is_nan() {
+        MIN_STEP
+    } else {
+        step.max(MIN_STEP)
+    };
     let mut out = Vec::with_capacity(path.len());
     out.push(path[0]);
     for w in path.windows(2) {
@@ -186,4 +193,40 @@ pub(super) fn subdivide(path: &mut Vec<Joints>, step: Real) {
         out.push(*b);
     }
     *path = out;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(to: Real) -> Vec<Joints> {
+        let a = Joints::from_slice(&[0.0; 5]);
+        let b = Joints::from_slice(&[to, 0.0, 0.0, 0.0, 0.0]);
+        vec![a, b]
+    }
+
+    #[test]
+    fn subdivide_bounds_every_step() {
+        let mut path = line(2.0);
+        subdivide(&mut path, 0.3);
+        assert_eq!(path.len(), 8); // ceil(2 / 0.3) = 7 pieces
+        assert!(
+            path.windows(2)
+                .all(|w| max_joint_step(&w[0], &w[1]) <= 0.3 + 1e-12)
+        );
+        assert_eq!(path[7], line(2.0)[1]);
+    }
+
+    #[test]
+    fn a_tiny_or_nan_step_is_clamped_to_min_step() {
+        for step in [1e-300, 0.0, -1.0, Real::NAN] {
+            let mut path = line(1.0);
+            subdivide(&mut path, step);
+            assert_eq!(
+                path.len(),
+                (1.0 / MIN_STEP).round() as usize + 1,
+                "step {step}"
+            );
+        }
+    }
 }
