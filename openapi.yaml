@@ -389,10 +389,10 @@ paths:
                     status: no_path
                     scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
                     cache: loaded
-                    method: roadmap_local
+                    method: local
                     timing_us: {total: 1830, connect: 1790, table: 4, optimize: 0, refine: 0, shortcut: 0, verify: 0}
-                    detail: the goal connects to no roadmap node in the start's component, and the local planner found no
-                      connection
+                    detail: start and goal are not connected by the roadmap, the direct motion or the local
+                      planner
         '400': {$ref: '#/components/responses/MalformedJson'}
         '404': {$ref: '#/components/responses/UnknownScene'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
@@ -477,7 +477,7 @@ paths:
                         max_joint_step: 0.69
                       timing_us: {total: 412, connect: 96, table: 3, optimize: 141, refine: 22, shortcut: 87, verify: 54}
                     - status: found
-                      method: roadmap_local
+                      method: local
                       path:
                         waypoints:
                         - joints: [1.11, 1.23, -0.13, -4.07, 0.0]
@@ -1312,10 +1312,12 @@ components:
     PlanMethod:
       description: |
         The planner that produced the answer (for `no_path`, the last one tried):
-        `roadmap` (tables), `roadmap_local` (tables plus a local planner connecting start or
-        goal), `direct` (the straight joint motion), `local` (a local planner alone).
+        `roadmap` (endpoints connected to roadmap nodes, the path read from the tables),
+        `direct` (the straight joint motion), `local` (the bounded local planner,
+        RRT-Connect in joint space, solving the query directly when the roadmap connects
+        nothing).
       type: string
-      enum: [roadmap, roadmap_local, direct, local]
+      enum: [roadmap, direct, local]
     PlannedPath:
       description: Waypoints joined by straight joint-space motions, every one verified.
       type: object

@@ -227,8 +227,6 @@ pub enum CacheOutcome {
 pub enum PlanMethod {
     /// Start and goal connected to roadmap nodes; the path read from the tables.
     Roadmap,
-    /// The roadmap, with a local planner connecting a start or goal that reached no node.
-    RoadmapLocal,
     /// The straight joint-space motion from start to goal was valid.
     Direct,
     /// A local planner alone, without the roadmap.

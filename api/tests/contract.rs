@@ -345,10 +345,7 @@ mod strictness {
     fn engines_and_branches_use_snake_case_names() {
         let engine: Engine = serde_json::from_value(serde_json::json!("floyd_warshall")).unwrap();
         assert_eq!(engine, Engine::FloydWarshall);
-        assert_eq!(
-            serde_json::to_value(PlanMethod::RoadmapLocal).unwrap(),
-            "roadmap_local"
-        );
+        assert_eq!(serde_json::to_value(PlanMethod::Direct).unwrap(), "direct");
         assert_eq!(serde_json::to_value(PlanStatus::NoPath).unwrap(), "no_path");
         assert_eq!(
             serde_json::to_value(ReadyStatus::NotReady).unwrap(),
