@@ -21,8 +21,13 @@
 //!   store write is still running is not evicted (the writer holds its memory anyway).
 //!   (Scenes whose tables alone exceed the budget are refused before any work, in
 //!   `convert`.)
-//! - **Deletion.** `DELETE` removes the scene from memory and the store; if its store
-//!   write is running, the writer deletes what it wrote when it finishes.
+//! - **Deletion.** `DELETE` removes the scene from memory and marks a running store write
+//!   (the writer then deletes what it wrote), waits for that write to end, deletes the
+//!   store's files and removes the scene from memory once more: a request that loaded it
+//!   from the store in the meantime (its flight registered before the files went) is
+//!   dropped. When `DELETE` answers, neither memory nor the store holds the scene, and
+//!   nothing started before it can bring it back. The work runs on its own task, so a
+//!   client that hangs up mid-`DELETE` does not leave it half done.
 //! - **Build threads.** Builds run on their own rayon pool at a lower CPU priority
 //!   ([`BUILD_NICENESS`]).
 
@@ -132,12 +137,19 @@ pub struct Cache {
     running: AtomicUsize,
     /// Store writes in progress.
     saving: AtomicUsize,
-    /// Scenes whose store write is in progress, and whether each was deleted meanwhile
-    /// (then the writer deletes what it wrote). Entered under the `inner` write lock
-    /// that publishes the roadmap, so a `DELETE` sees either no roadmap or this mark.
-    writes: Mutex<HashMap<String, bool>>,
+    /// Scenes whose store write is in progress. Entered under the `inner` write lock
+    /// that publishes the roadmap, so a `DELETE` sees either no roadmap or this entry.
+    writes: Mutex<HashMap<String, Write>>,
     /// The build threads.
     pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+/// A store write in progress.
+struct Write {
+    /// Deleted meanwhile: the writer deletes what it wrote.
+    deleted: bool,
+    /// Becomes `true` (or closed) when the writer is done, files deleted if `deleted`.
+    done: watch::Receiver<bool>,
 }
 
 /// A scene's state in the cache or the store.
@@ -378,6 +390,7 @@ impl Cache {
             Err(e) => Err(Failure::Internal(e.to_string())),
         };
         let elapsed = started.elapsed();
+        let mut write_done = None;
         let result: Outcome = {
             let mut inner = self.write();
             let ours = matches!(inner.entries.get(&id),
@@ -399,7 +412,15 @@ impl Cache {
                     self.evict(&mut inner, &id);
                     self.metrics.cache_size(inner.bytes, inner.ready);
                     if how == CacheOutcome::Built && self.store.is_some() {
-                        lock(&self.writes).insert(id.clone(), false);
+                        let (tx, done) = watch::channel(false);
+                        write_done = Some(tx);
+                        lock(&self.writes).insert(
+                            id.clone(),
+                            Write {
+                                deleted: false,
+                                done,
+                            },
+                        );
                     }
                     Ok((prepared, how))
                 }
@@ -466,8 +487,15 @@ impl Cache {
             let joined = tokio::task::spawn_blocking(move || {
                 store.save(&canonical, prepared.scene(), prepared.roadmap());
                 // Deleted while we wrote: the DELETE may have found no file yet.
-                if lock(&cache.writes).remove(&written) == Some(true) {
+                let deleted = lock(&cache.writes)
+                    .remove(&written)
+                    .is_some_and(|w| w.deleted);
+                if deleted {
                     store.remove(&written);
+                }
+                // Wakes a DELETE waiting for this write (dropping it would too).
+                if let Some(tx) = write_done {
+                    tx.send_replace(true);
                 }
             })
             .await;
@@ -524,35 +552,27 @@ impl Cache {
     }
 
     /// Evicts `id` from memory (cancelling a build in progress) and deletes it from the
-    /// store; whether it was known anywhere.
-    pub async fn remove(&self, id: &str) -> Result<bool, Error> {
-        let in_memory = {
-            let mut inner = self.write();
-            let known = match inner.entries.remove(id) {
-                Some(Entry::Ready(r)) => {
-                    inner.bytes -= r.bytes;
-                    inner.ready -= 1;
-                    self.metrics.cache_size(inner.bytes, inner.ready);
-                    true
-                }
-                Some(Entry::Building(f)) => {
-                    f.cancel.store(true, Ordering::Relaxed);
-                    true
-                }
-                Some(Entry::Failed { .. }) => true,
-                None => false,
-            };
-            // Its store write still running (in memory or not): the writer deletes
-            // what it wrote.
-            let writing = match lock(&self.writes).get_mut(id) {
-                Some(deleted) => {
-                    *deleted = true;
-                    true
-                }
-                None => false,
-            };
-            known || writing
-        };
+    /// store; whether it was known anywhere. Linearisable with the other requests for
+    /// `id` (see the module documentation): when it returns, only a request that started
+    /// after it can bring the scene back. Runs on its own task, so it completes even if
+    /// the caller's future is dropped.
+    ///
+    /// # Errors
+    /// `500 internal` if the task fails (a panic in the store's code).
+    pub async fn remove(self: &Arc<Self>, id: &str) -> Result<bool, Error> {
+        let cache = self.clone();
+        let id = id.to_owned();
+        tokio::spawn(async move { cache.remove_now(&id).await })
+            .await
+            .map_err(Error::internal)?
+    }
+
+    async fn remove_now(&self, id: &str) -> Result<bool, Error> {
+        let (in_memory, write) = self.forget(id);
+        if let Some(mut done) = write {
+            // Closed (`Err`) means the writer is gone, which is done too.
+            let _ = done.wait_for(|d| *d).await;
+        }
         let in_store = match self.store.clone() {
             Some(store) if store::valid_id(id) => {
                 let id = id.to_owned();
@@ -562,7 +582,37 @@ impl Cache {
             }
             _ => false,
         };
-        Ok(in_memory || in_store)
+        // A request that found the files before they went may have loaded the scene (or
+        // be loading it, as a flight registered before now): drop it.
+        let (again, _) = self.forget(id);
+        Ok(in_memory || in_store || again)
+    }
+
+    /// Removes `id` from memory (cancelling a build) and marks its store write deleted;
+    /// whether it was known, and the write's completion to wait for.
+    fn forget(&self, id: &str) -> (bool, Option<watch::Receiver<bool>>) {
+        let mut inner = self.write();
+        let known = match inner.entries.remove(id) {
+            Some(Entry::Ready(r)) => {
+                inner.bytes -= r.bytes;
+                inner.ready -= 1;
+                self.metrics.cache_size(inner.bytes, inner.ready);
+                true
+            }
+            Some(Entry::Building(f)) => {
+                f.cancel.store(true, Ordering::Relaxed);
+                true
+            }
+            Some(Entry::Failed { .. }) => true,
+            None => false,
+        };
+        // Its store write still running (in memory or not): the writer deletes what it
+        // wrote.
+        let write = lock(&self.writes).get_mut(id).map(|w| {
+            w.deleted = true;
+            w.done.clone()
+        });
+        (known || write.is_some(), write)
     }
 
     /// Scenes prepared in memory.

@@ -249,6 +249,23 @@ async fn a_scene_deleted_during_its_store_write_stays_deleted() {
     }
     let r = call(&app, "DELETE", &format!("/v1/scenes/{id}"), None).await;
     assert_eq!(r.status, 204);
+    // From the answer on, whatever the writer still does: gone, and a plan by id cannot
+    // load it back from the store (the soak found a GET that said `ready` between the
+    // writer's last file and its clean-up).
+    let plan = serde_json::json!({"scene_id": id, "start": {"joints": [1.11, 1.23, -0.13, -4.07, 0.0]},
+        "goal": {"joints": [1.57, 1.02, -1.82, -1.82, 0.0]}});
+    let mut polls = 0;
+    loop {
+        let writing = state.cache().store_writes() > 0;
+        let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
+        assert_eq!(r.status, 404, "deleted, yet {:?}", r.body);
+        let r = call(&app, "POST", "/v1/plan", Some(&plan)).await;
+        assert_eq!(r.status, 404, "deleted, yet planned on: {:?}", r.body);
+        polls += 1;
+        if !writing && polls > 1 {
+            break;
+        }
+    }
     assert!(state.cache().flush(Duration::from_secs(60)).await);
     let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
     assert_eq!(r.status, 404, "deleted, yet {:?}", r.body);
