@@ -24,6 +24,8 @@ info:
     stable under key order, whitespace, defaults written out or left out, and `-0.0`;
     different for anything that changes the roadmap. Posting the same scene twice names the
     same roadmap; plan requests may carry the scene inline or name it by `scene_id`.
+    `GET /v1/scenes/{scene_id}` answers the scene's definition with its status, so an id
+    alone is enough to show or re-post a scene.
 
     **Defaults.** Optional request fields have the defaults stated in their schemas.
     Request bodies reject unknown fields. Responses may gain fields; clients should ignore
@@ -181,42 +183,78 @@ paths:
     get:
       tags: [scenes]
       operationId: getScene
-      summary: A scene's build status and, once ready, its statistics.
+      summary: A scene's build status, its definition and, once ready, its statistics.
+      description: |
+        Answers from memory or, for a scene prepared before a restart, from the store. The
+        answer carries the scene's definition, `scene` (canonical: roadmap defaults written
+        out), so a client that knows only the id can show or re-post the scene.
       responses:
         '200':
-          description: The scene's status.
+          description: The scene's status and definition.
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SceneStatus'}
               examples:
                 ready:
-                  x-file: api/examples/response-scene-ready.json
+                  x-file: api/examples/response-scene-get-ready.json
                   value:
-                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
+                    scene_id: "a41338e832ef01744b80fa2bc92fb98c"
                     status: ready
                     stats:
                       points: 2000
-                      nodes: 3874
-                      candidate_edges: 13412
-                      kept_edges: 10987
-                      self_motion_edges: 1702
-                      components: 2
-                      largest_component: 3861
-                      table_bytes: 90036504
+                      nodes: 3998
+                      candidate_edges: 32107
+                      kept_edges: 25383
+                      self_motion_edges: 1116
+                      components: 3
+                      largest_component: 3996
+                      table_bytes: 95904024
                       engine: dijkstra
-                      timing_ms: {sampling: 38.2, delaunay: 9.7, continuation: 61.4, edges: 142.9, tables: 301.5, total: 556.3}
+                      timing_ms: {"sampling": 1.8, "delaunay": 16.0, "continuation": 223.6, "edges": 89.9, "tables": 1913.4, "total": 2244.7}
+                    scene:
+                      robot: pi-5dof
+                      obstacles:
+                      - {"type": "box", "center": [6.5, 15.5, 9.0], "size": [10.0, 13.0, 10.0]}
+                      roadmap: {"samples": 2000, "seed": 1, "margin": 0.0, "sheets": 2, "phi_grid": 32, "max_edge_step": 1.0, "engine": "auto"}
                 building:
-                  x-file: api/examples/response-scene-building.json
+                  x-file: api/examples/response-scene-get-building.json
                   value:
-                    {scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f, status: building}
+                    scene_id: "2a75257043ea79da2f8d718cdba2ebf5"
+                    status: building
+                    scene:
+                      robot:
+                        convention: standard
+                        joints:
+                        - {"alpha": 1.5707963267948966, "a": 0.0, "d": 0.089159, "min": -6.283185307179586, "max": 6.283185307179586}
+                        - {"alpha": 0.0, "a": -0.425, "d": 0.0, "min": -6.283185307179586, "max": 6.283185307179586}
+                        - {"alpha": 0.0, "a": -0.39225, "d": 0.0, "min": -3.141592653589793, "max": 3.141592653589793}
+                        - {"alpha": 1.5707963267948966, "a": 0.0, "d": 0.10915, "min": -6.283185307179586, "max": 6.283185307179586}
+                        - {"alpha": -1.5707963267948966, "a": 0.0, "d": 0.09465, "min": -6.283185307179586, "max": 6.283185307179586}
+                        - {"alpha": 0.0, "a": 0.0, "d": 0.0823, "theta_offset": 0.0, "min": -6.283185307179586, "max": 6.283185307179586}
+                        link_radius: [0.06, 0.05, 0.04, 0.04, 0.04, 0.03]
+                      obstacles:
+                      - {"type": "halfspace", "normal": [0.0, 0.0, 1.0], "offset": -0.08}
+                      - type: box
+                        center: [0.35, 0.35, 0.2]
+                        size: [0.2, 0.2, 0.4]
+                        rotation: [0.9238795325112868, 0.0, 0.0, 0.3826834323650898]
+                      roadmap: {"samples": 3000, "seed": 7, "margin": 0.005, "sheets": 2, "phi_grid": 32, "max_edge_step": 0.8, "engine": "dijkstra"}
                 failed:
-                  x-file: api/examples/response-scene-failed.json
+                  x-file: api/examples/response-scene-get-failed.json
                   value:
-                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
+                    scene_id: "6c9c6a96189023e8b20ef473acdd643a"
                     status: failed
-                    error: {type: 'urn:armplan:problem:scene_failed', title: Scene build failed, status: 422, detail: 'sampling
-                        drew 400000 configurations and found 0 collision-free ones: the obstacles cover the arm''s workspace',
-                      code: scene_failed}
+                    error:
+                      type: "urn:armplan:problem:scene_failed"
+                      title: "Scene build failed"
+                      status: 422
+                      detail: "found only 0 of 2000 collision-free samples in 400384 attempts"
+                      code: scene_failed
+                    scene:
+                      robot: pi-5dof
+                      obstacles:
+                      - {"type": "halfspace", "normal": [0.0, 0.0, 1.0], "offset": 5.0}
+                      roadmap: {"samples": 2000, "seed": 1, "margin": 0.0, "sheets": 2, "phi_grid": 32, "max_edge_step": 1.0, "engine": "auto"}
         '404': {$ref: '#/components/responses/UnknownScene'}
         '500': {$ref: '#/components/responses/Internal'}
     delete:
@@ -1133,7 +1171,9 @@ components:
       enum: [auto, floyd_warshall, dijkstra]
       default: auto
     SceneStatus:
-      description: A scene's build status; `stats` when `ready`, `error` when `failed`.
+      description: |
+        A scene's build status; `stats` when `ready`, `error` when `failed`; `scene`, its
+        definition, in answers of `GET /v1/scenes/{scene_id}`.
       type: object
       required: [scene_id, status]
       properties:
@@ -1143,6 +1183,16 @@ components:
         error:
           description: Why the build failed (code `scene_failed`).
           $ref: '#/components/schemas/Problem'
+        scene:
+          description: |
+            The scene's definition in the service's canonical form: every roadmap parameter
+            written out; the robot and the obstacles as the scene was first prepared under
+            this id (another spelling of the same scene, e.g. its obstacles in another
+            order or a preset written out as its table, has the same `scene_id`). Posting
+            it names the same scene. Present in every answer of `GET
+            /v1/scenes/{scene_id}` (building, ready or failed, in memory or only in the
+            store); left out of `POST /v1/scenes` answers, whose client has just sent it.
+          $ref: '#/components/schemas/Scene'
     BuildState:
       type: string
       enum: [building, ready, failed]

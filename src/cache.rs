@@ -16,6 +16,11 @@
 //! - **Failure.** A failed build is reported to every waiter (`422 scene_failed`) and
 //!   kept for `GET /v1/scenes/{id}`, but it does not poison the id: the next request for
 //!   the scene starts a new build. A cancelled (deleted) or panicked build leaves no trace.
+//!   At most [`MAX_FAILED`] failures are remembered, holding at most
+//!   [`MAX_FAILED_DEFINITION_BYTES`] of scene definitions; the oldest are forgotten first.
+//! - **Definitions.** Every entry (building, ready, failed) keeps the scene's canonical
+//!   wire form (`SceneInput::canonical`, shared), which `GET /v1/scenes/{id}` answers;
+//!   a scene known only to the store is answered from its `.scene.json`.
 //! - **Budget.** Publishing a roadmap evicts least-recently-used ready scenes until the
 //!   prepared bytes fit the budget; the evicted ones stay in the store. A scene whose
 //!   store write is still running is not evicted (the writer holds its memory anyway).
@@ -43,7 +48,12 @@ use crate::metrics::{CacheEvent, Metrics};
 use crate::store::{self, Store};
 
 /// Failed builds remembered for status reports.
-const MAX_FAILED: usize = 1024;
+pub const MAX_FAILED: usize = 1024;
+
+/// Bytes of scene definitions (estimated by [`definition_bytes`]) that the remembered
+/// failures may hold together: a failure keeps its scene for `GET /v1/scenes/{id}`, and a
+/// failed scene, unlike a ready one, is not bounded by the cache budget.
+pub const MAX_FAILED_DEFINITION_BYTES: u64 = 64 << 20;
 
 /// Niceness of the build threads (Linux; 0 is the default, 19 the lowest). Builds run on
 /// their own thread pool, one thread per core, at this lower priority: they take the CPU
@@ -82,6 +92,8 @@ type Outcome = Result<(Arc<Prepared>, CacheOutcome), Error>;
 
 struct Ready {
     prepared: Arc<Prepared>,
+    /// The scene's canonical wire form (its definition for `GET`).
+    scene: Arc<wire::Scene>,
     bytes: u64,
     last_used: AtomicU64,
 }
@@ -89,12 +101,20 @@ struct Ready {
 struct Flight {
     result: watch::Sender<Option<Outcome>>,
     cancel: Arc<AtomicBool>,
+    /// The scene's canonical wire form.
+    scene: Arc<wire::Scene>,
 }
 
 enum Entry {
     Ready(Arc<Ready>),
     Building(Arc<Flight>),
-    Failed { problem: wire::Problem, at: Instant },
+    Failed {
+        problem: wire::Problem,
+        at: Instant,
+        /// The scene's canonical wire form, and its estimated size.
+        scene: Arc<wire::Scene>,
+        bytes: u64,
+    },
 }
 
 #[derive(Default)]
@@ -325,6 +345,7 @@ impl Cache {
             let flight = Arc::new(Flight {
                 result: tx,
                 cancel: Arc::new(AtomicBool::new(false)),
+                scene: input.canonical.clone(),
             });
             inner
                 .entries
@@ -390,6 +411,7 @@ impl Cache {
                         id.clone(),
                         Entry::Ready(Arc::new(Ready {
                             prepared: prepared.clone(),
+                            scene: flight.scene.clone(),
                             bytes,
                             last_used: AtomicU64::new(self.tick.fetch_add(1, Ordering::Relaxed)),
                         })),
@@ -421,6 +443,8 @@ impl Cache {
                             Entry::Failed {
                                 problem: error.problem(),
                                 at: Instant::now(),
+                                bytes: definition_bytes(&flight.scene),
+                                scene: flight.scene.clone(),
                             },
                         );
                         forget_old_failures(&mut inner);
@@ -503,24 +527,31 @@ impl Cache {
         }
     }
 
-    /// The state of scene `id`: memory first, then the store (without loading it).
-    pub async fn lookup(&self, id: &str) -> Result<Option<Lookup>, Error> {
+    /// The state of scene `id` and its definition (canonical wire form): memory first,
+    /// then the store (without loading the roadmap).
+    pub async fn lookup(&self, id: &str) -> Result<Option<(Lookup, Arc<wire::Scene>)>, Error> {
         {
             let inner = self.read();
             match inner.entries.get(id) {
                 Some(Entry::Ready(r)) => {
-                    return Ok(Some(Lookup::Ready(convert::stats(
-                        r.prepared.roadmap().stats(),
-                    ))));
+                    return Ok(Some((
+                        Lookup::Ready(convert::stats(r.prepared.roadmap().stats())),
+                        r.scene.clone(),
+                    )));
                 }
-                Some(Entry::Building(_)) => return Ok(Some(Lookup::Building)),
-                Some(Entry::Failed { problem, .. }) => {
-                    return Ok(Some(Lookup::Failed(problem.clone())));
+                Some(Entry::Building(f)) => {
+                    return Ok(Some((Lookup::Building, f.scene.clone())));
+                }
+                Some(Entry::Failed { problem, scene, .. }) => {
+                    return Ok(Some((Lookup::Failed(problem.clone()), scene.clone())));
                 }
                 None => {}
             }
         }
-        Ok(self.stored(id).await?.map(|s| Lookup::Ready(s.stats)))
+        Ok(self
+            .stored(id)
+            .await?
+            .map(|s| (Lookup::Ready(s.stats), s.input.canonical)))
     }
 
     /// Evicts `id` from memory (cancelling a build in progress) and deletes it from the
@@ -632,20 +663,67 @@ enum Failure {
     Internal(String),
 }
 
+/// Forgets the oldest failures while more than [`MAX_FAILED`] are remembered or their
+/// definitions take more than [`MAX_FAILED_DEFINITION_BYTES`]. (Runs after a failure is
+/// recorded, so the newest one is forgotten only if it alone is over the bound.)
 fn forget_old_failures(inner: &mut Inner) {
-    let failed: Vec<(Instant, String)> = inner
+    let mut failed: Vec<(Instant, String, u64)> = inner
         .entries
         .iter()
         .filter_map(|(k, e)| match e {
-            Entry::Failed { at, .. } => Some((*at, k.clone())),
+            Entry::Failed { at, bytes, .. } => Some((*at, k.clone(), *bytes)),
             _ => None,
         })
         .collect();
-    if failed.len() > MAX_FAILED
-        && let Some((_, oldest)) = failed.into_iter().min()
-    {
-        inner.entries.remove(&oldest);
+    let mut count = failed.len();
+    let mut bytes: u64 = failed.iter().map(|f| f.2).sum();
+    if count <= MAX_FAILED && bytes <= MAX_FAILED_DEFINITION_BYTES {
+        return;
     }
+    failed.sort();
+    for (_, key, b) in failed {
+        if count <= MAX_FAILED && bytes <= MAX_FAILED_DEFINITION_BYTES {
+            break;
+        }
+        inner.entries.remove(&key);
+        count -= 1;
+        bytes -= b;
+    }
+}
+
+/// Heap bytes a wire scene takes, roughly (its obstacles' points and triangles, its DH
+/// rows): what bounds the definitions that remembered failures hold.
+pub fn definition_bytes(scene: &wire::Scene) -> u64 {
+    use std::mem::size_of;
+    let robot = match &scene.robot {
+        wire::Robot::Preset(name) => name.len(),
+        wire::Robot::Dh(dh) => {
+            dh.joints.len() * size_of::<wire::DhJoint>()
+                + match &dh.link_radius {
+                    wire::LinkRadius::Uniform(_) => 0,
+                    wire::LinkRadius::PerLink(r) => r.len() * size_of::<f64>(),
+                }
+        }
+    };
+    let obstacles: usize = scene
+        .obstacles
+        .iter()
+        .map(|o| {
+            size_of::<wire::Obstacle>()
+                + match o {
+                    wire::Obstacle::Convex { points } => points.len() * size_of::<wire::Point>(),
+                    wire::Obstacle::Mesh {
+                        vertices,
+                        triangles,
+                    } => {
+                        vertices.len() * size_of::<wire::Point>()
+                            + triangles.len() * size_of::<[u32; 3]>()
+                    }
+                    _ => 0,
+                }
+        })
+        .sum();
+    (size_of::<wire::Scene>() + robot + obstacles) as u64
 }
 
 /// Store first, then build (blocking).
@@ -675,7 +753,7 @@ fn prepare_blocking(
     }
 }
 
-/// The wire status of `id` in `state`.
+/// The wire status of `id` in `state`, without its definition (`scene: None`).
 pub fn status(id: &str, lookup: Lookup) -> SceneStatus {
     match lookup {
         Lookup::Ready(stats) => SceneStatus {
@@ -683,18 +761,21 @@ pub fn status(id: &str, lookup: Lookup) -> SceneStatus {
             status: BuildState::Ready,
             stats: Some(stats),
             error: None,
+            scene: None,
         },
         Lookup::Building => SceneStatus {
             scene_id: id.to_owned(),
             status: BuildState::Building,
             stats: None,
             error: None,
+            scene: None,
         },
         Lookup::Failed(problem) => SceneStatus {
             scene_id: id.to_owned(),
             status: BuildState::Failed,
             stats: None,
             error: Some(problem),
+            scene: None,
         },
     }
 }
@@ -709,6 +790,64 @@ mod tests {
         // Fields after the command name: state is field 3, nice field 19.
         let rest = stat.rsplit_once(") ")?.1;
         rest.split(' ').nth(16)?.parse().ok()
+    }
+
+    #[test]
+    fn failures_are_forgotten_oldest_first_by_count_and_by_definition_bytes() {
+        let scene = Arc::new(wire::Scene {
+            robot: wire::Robot::Preset(wire::PI_5DOF.to_owned()),
+            obstacles: Vec::new(),
+            roadmap: wire::RoadmapParams::default(),
+        });
+        let t0 = Instant::now();
+        let failed = |ms: u64, bytes: u64| Entry::Failed {
+            problem: Error::client(ProblemCode::SceneFailed, "no samples").problem(),
+            at: t0 + Duration::from_millis(ms),
+            scene: scene.clone(),
+            bytes,
+        };
+        let mut inner = Inner::default();
+        for i in 0..=MAX_FAILED as u64 {
+            inner.entries.insert(i.to_string(), failed(i, 1));
+            forget_old_failures(&mut inner);
+        }
+        assert_eq!(inner.entries.len(), MAX_FAILED);
+        assert!(!inner.entries.contains_key("0"), "the oldest went first");
+        // One large definition: older failures go until the bytes fit again.
+        inner.entries.insert(
+            "big".into(),
+            failed(10_000, MAX_FAILED_DEFINITION_BYTES - 10),
+        );
+        forget_old_failures(&mut inner);
+        assert_eq!(
+            inner.entries.len(),
+            11,
+            "10 one-byte failures and the big one"
+        );
+        assert!(inner.entries.contains_key("big") && inner.entries.contains_key("1015"));
+        assert!(!inner.entries.contains_key("1014"));
+        // A definition over the bound alone is not remembered (nor, first, any older one).
+        inner.entries.insert(
+            "huge".into(),
+            failed(20_000, MAX_FAILED_DEFINITION_BYTES + 1),
+        );
+        forget_old_failures(&mut inner);
+        assert!(inner.entries.is_empty());
+    }
+
+    #[test]
+    fn definition_bytes_grow_with_the_obstacles() {
+        let mut scene = wire::Scene {
+            robot: wire::Robot::Preset(wire::PI_5DOF.to_owned()),
+            obstacles: Vec::new(),
+            roadmap: wire::RoadmapParams::default(),
+        };
+        let empty = definition_bytes(&scene);
+        scene.obstacles.push(wire::Obstacle::Mesh {
+            vertices: vec![[0.0; 3]; 1000],
+            triangles: vec![[0, 1, 2]; 1000],
+        });
+        assert!(definition_bytes(&scene) >= empty + 1000 * (24 + 12));
     }
 
     #[test]

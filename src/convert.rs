@@ -6,6 +6,7 @@
 //! that read a scene take the `prefix` under which the scene sits in the body (`"scene"`
 //! in plan requests, `""` when the scene is the body).
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use armplan_api as wire;
@@ -41,8 +42,9 @@ pub fn estimated_table_bytes(params: &core::roadmap::RoadmapParams) -> u64 {
 pub struct SceneInput {
     /// The validated scene (hashed).
     pub scene: core::scene::Scene,
-    /// The wire scene with defaults filled in.
-    pub canonical: wire::Scene,
+    /// The wire scene with every roadmap default written out: what the store keeps and
+    /// `GET /v1/scenes/{id}` answers (shared, not copied, by the cache's entries).
+    pub canonical: Arc<wire::Scene>,
 }
 
 /// Validates a wire scene under the service's `limits` and the cache budget
@@ -107,11 +109,11 @@ pub fn scene(
             ),
         ));
     }
-    let canonical = wire::Scene {
+    let canonical = Arc::new(wire::Scene {
         robot: s.robot.clone(),
         obstacles: s.obstacles.clone(),
         roadmap: wire_params(scene.params()),
-    };
+    });
     Ok(SceneInput { scene, canonical })
 }
 

@@ -18,7 +18,9 @@
 //!   same scene (the scene hash is computed after defaults are filled in).
 //! - **Strictness.** Request types reject unknown fields (`deny_unknown_fields`), so a typo is
 //!   an error rather than a silently ignored option. Response types accept unknown fields so
-//!   that clients keep working when responses grow.
+//!   that clients keep working when responses grow; the one exception is the definition a
+//!   scene status carries (`SceneStatus::scene`), which is the request type [`Scene`] and as
+//!   strict: a scene the service answers is one it accepts.
 //! - **Determinism.** No maps: every response serializes its fields in declaration order, and
 //!   `None` fields are left out.
 //!

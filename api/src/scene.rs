@@ -302,7 +302,8 @@ pub enum Engine {
 }
 
 /// The state of a scene and, once it is ready, its statistics: the answer of
-/// `POST /v1/scenes` (`202` while building, `200` otherwise) and `GET /v1/scenes/{id}`.
+/// `POST /v1/scenes` (`202` while building, `200` otherwise) and `GET /v1/scenes/{id}`
+/// (which also carries the scene's definition, `scene`).
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 pub struct SceneStatus {
     /// The scene's canonical hash, opaque to clients.
@@ -315,6 +316,14 @@ pub struct SceneStatus {
     /// Why the build failed (code `scene_failed`); present when `status` is `failed`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<Problem>,
+    /// The scene's definition in the service's canonical form: every roadmap parameter
+    /// written out, the robot and obstacles as the scene was first prepared under this id
+    /// (another spelling of the same scene, e.g. its obstacles in another order, names the
+    /// same `scene_id`). Posting it names the same scene. Present in answers of
+    /// `GET /v1/scenes/{scene_id}` whatever the `status` (also for a scene known only from
+    /// the store); left out of `POST /v1/scenes` answers, whose client has just sent it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene: Option<Scene>,
 }
 
 /// Where a scene's build stands.

@@ -84,6 +84,15 @@ const EXAMPLES: &[(&str, Check)] = &[
     ("response-scene-failed.json", |n| {
         drop(round_trip::<SceneStatus>(n))
     }),
+    ("response-scene-get-building.json", |n| {
+        drop(round_trip::<SceneStatus>(n))
+    }),
+    ("response-scene-get-ready.json", |n| {
+        drop(round_trip::<SceneStatus>(n))
+    }),
+    ("response-scene-get-failed.json", |n| {
+        drop(round_trip::<SceneStatus>(n))
+    }),
     ("response-roadmap.json", |n| {
         drop(round_trip::<RoadmapExport>(n))
     }),
@@ -177,6 +186,55 @@ mod examples {
                 .iter()
                 .any(|o| matches!(o, Obstacle::HalfSpace { normal, offset } if *normal == [0.0, 0.0, 1.0] && *offset < 0.0))
         );
+    }
+
+    #[test]
+    fn get_answers_carry_the_scene_definition_and_post_answers_do_not() {
+        for name in [
+            "response-scene-building.json",
+            "response-scene-ready.json",
+            "response-scene-failed.json",
+        ] {
+            let status: SceneStatus = round_trip(name);
+            assert_eq!(status.scene, None, "{name} is a POST answer");
+        }
+        // The ready one is the paper scene with every roadmap default written out.
+        let paper: Scene = round_trip("paper-scene.json");
+        let ready: SceneStatus = round_trip("response-scene-get-ready.json");
+        let scene = ready.scene.expect("a definition");
+        assert_eq!(
+            (&scene.robot, &scene.obstacles),
+            (&paper.robot, &paper.obstacles)
+        );
+        assert_eq!(
+            scene.roadmap,
+            RoadmapParams {
+                samples: Some(2000),
+                seed: Some(1),
+                margin: Some(0.0),
+                sheets: Some(2),
+                phi_grid: Some(32),
+                max_edge_step: Some(1.0),
+                engine: Some(Engine::Auto),
+            }
+        );
+        for name in [
+            "response-scene-get-building.json",
+            "response-scene-get-failed.json",
+        ] {
+            let status: SceneStatus = round_trip(name);
+            let r = status.scene.expect("a definition").roadmap;
+            assert!(
+                r.samples.is_some()
+                    && r.seed.is_some()
+                    && r.margin.is_some()
+                    && r.sheets.is_some()
+                    && r.phi_grid.is_some()
+                    && r.max_edge_step.is_some()
+                    && r.engine.is_some(),
+                "{name}: every roadmap default written out"
+            );
+        }
     }
 
     #[test]

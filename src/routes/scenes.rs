@@ -37,9 +37,11 @@ pub(super) async fn create(
         state.config().cache_bytes,
     )?;
     let id = input.scene.hash().id();
+    // The answer leaves the definition out: the client has just sent it, and a scene
+    // (a mesh, a long DH table) can be large.
     let lookup = match state.cache().lookup(&id).await? {
-        Some(l @ (Lookup::Ready(_) | Lookup::Building)) => l,
-        Some(Lookup::Failed(_)) | None => state.cache().ensure(input)?,
+        Some((l @ (Lookup::Ready(_) | Lookup::Building), _)) => l,
+        Some((Lookup::Failed(_), _)) | None => state.cache().ensure(input)?,
     };
     let status = cache::status(&id, lookup);
     let code = match status.status {
@@ -53,14 +55,18 @@ pub(super) async fn create(
     Ok(response)
 }
 
-/// `GET /v1/scenes/{scene_id}`.
+/// `GET /v1/scenes/{scene_id}`: the status, and the scene's definition (canonical), from
+/// memory or the store.
 pub(super) async fn status(
     State(state): State<AppState>,
     path: std::result::Result<Path<String>, PathRejection>,
 ) -> Result<Json<SceneStatus>> {
     let id = scene_id(path)?;
     match state.cache().lookup(&id).await? {
-        Some(l) => Ok(Json(cache::status(&id, l))),
+        Some((l, scene)) => Ok(Json(SceneStatus {
+            scene: Some(Scene::clone(&scene)),
+            ..cache::status(&id, l)
+        })),
         None => Err(Error::unknown_scene(&id)),
     }
 }

@@ -5,6 +5,7 @@ mod common;
 
 mod cache;
 mod contract;
+mod definition;
 mod errors;
 mod faults;
 mod fuzz;
