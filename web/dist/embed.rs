@@ -2,18 +2,18 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
+        "assets/index-B2tU6u8e.js",
+        "\"0549a679df5c796739b555409459593e\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-B2tU6u8e.js")),
+    ),
+    (
         "assets/index-B5PPd9XN.css",
         "\"50f0ca941aacda7f3d5fd8661f168732\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-B5PPd9XN.css")),
     ),
     (
-        "assets/index-CrwBGcLc.js",
-        "\"35c00a08adee235cdfe28470ea7325ae\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-CrwBGcLc.js")),
-    ),
-    (
         "index.html",
-        "\"49e6a79279743e069e9172494281e558\"",
+        "\"1f8d26506863d1e64fa98f0f3b936e2d\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]

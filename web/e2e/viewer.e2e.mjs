@@ -6,7 +6,8 @@
 // Loads the page, loads the paper scene and waits for its roadmap, shows the roadmap,
 // checks the page's FK against POST /v1/fk, plans the paper query, checks that the path is
 // drawn and the animation runs (and pauses, and scrubs), saves a screenshot to
-// docs/viewer.png (SCREENSHOT overrides), and checks that API errors are shown with their
+// docs/viewer.png (SCREENSHOT overrides), opens a scene by id that only the service knows
+// and checks that its obstacles are drawn, and checks that API errors are shown with their
 // code. Every request the page makes must go to the server's origin (the page works
 // offline). Ends with "N passed, N failed"; exit status 1 on any failure.
 import { chromium } from 'playwright-core';
@@ -193,6 +194,34 @@ try {
   await page.waitForTimeout(400);
   const r2 = (await state()).animation;
   check('play resumes', r2.playing && r2.time !== r1.time, `${r1.time.toFixed(3)} -> ${r2.time.toFixed(3)} s`);
+
+  // ---- a scene opened by id is drawn from the service's definition ----
+  // Posted behind the page's back, so only the service knows what the scene holds.
+  const byIdScene = {
+    robot: 'pi-5dof',
+    obstacles: [
+      { type: 'box', center: [6.5, 15.5, 9], size: [10, 13, 10] },
+      { type: 'sphere', center: [-12, 6, 22], radius: 3 },
+      { type: 'cylinder', center: [8, -14, 10], radius: 2, height: 16 },
+    ],
+    roadmap: { samples: 300, seed: 5 },
+  };
+  const posted = await page.evaluate(async (scene) => {
+    const r = await fetch('/v1/scenes', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(scene) });
+    return { status: r.status, body: await r.json() };
+  }, byIdScene);
+  must('a scene is posted behind the page', [200, 202].includes(posted.status) && !!posted.body.scene_id, `${posted.status} ${JSON.stringify(posted.body)}`);
+  const byId = posted.body.scene_id;
+  await page.fill('#scene-id-input', byId);
+  await page.click('#open-scene');
+  await waitState((s) => s.scene.id === byId || s.error, 30000, 'the scene opened by id');
+  s = await state();
+  check('a scene opened by id is drawn from its definition', !s.error && s.scene.known && s.drawn.obstacles === 3 && s.drawn.links === 5, JSON.stringify({ scene: s.scene, drawn: s.drawn, error: s.error }));
+  const shown = JSON.parse(await page.inputValue('#scene-json'));
+  check('its canonical definition fills the scene JSON', shown.obstacles.length === 3 && shown.roadmap.samples === 300 && shown.roadmap.seed === 5 && shown.roadmap.sheets === 2, JSON.stringify(shown.roadmap));
+  await waitState((s) => s.scene.status !== 'building', BUILD_TIMEOUT_MS, 'the build of the scene opened by id');
+  s = await state();
+  check('the scene opened by id becomes ready', s.scene.status === 'ready' && s.drawn.obstacles === 3, `${s.scene.status}, ${s.drawn.obstacles} obstacles`);
 
   // ---- errors are shown with their code ----
   const badScene = { robot: 'pi-5dof', obstacles: [{ type: 'box', center: [6.5, 15.5, 9], size: [10, -13, 10] }] };

@@ -148,14 +148,32 @@ function useExample(name) {
     if (o.optimize !== undefined) $('opt-optimize').checked = o.optimize;
     if (o.timeout_ms !== undefined) $('opt-timeout').value = o.timeout_ms;
     if (o.step !== undefined) $('opt-step').value = o.step;
-  } else if (scene.robot === 'pi-5dof') {
+  } else {
+    defaultEndpoints(scene);
+  }
+}
+
+/** Start and goal for a scene without a query: the paper's for `pi-5dof`, else the pose nearest zero. */
+function defaultEndpoints(scene) {
+  if (scene.robot === 'pi-5dof') {
     setEndpoint('start', { joints: PAPER_QUERY.start });
     setEndpoint('goal', { joints: PAPER_QUERY.goal });
   } else {
-    const n = resolveRobot(scene.robot).dof;
     const mid = resolveRobot(scene.robot).joints.map((j) => +(Math.max(j.min, Math.min(j.max, 0))).toFixed(3));
-    setEndpoint('start', { joints: mid.slice(0, n) });
-    setEndpoint('goal', { joints: mid.slice(0, n) });
+    setEndpoint('start', { joints: mid });
+    setEndpoint('goal', { joints: mid });
+  }
+}
+
+/** Whether the start and goal fit `robot` (joint vectors of its length, or points). */
+function endpointsFit(robot) {
+  try {
+    return ['start', 'goal'].every((w) => {
+      const ep = readEndpoint(w);
+      return !ep.joints || ep.joints.length === robot.dof;
+    });
+  } catch {
+    return false;
   }
 }
 
@@ -406,9 +424,19 @@ async function openScene(id) {
     const r = await api.scene(id);
     resetPlan();
     resetRoadmap();
-    const text = knownScene(r.body.scene_id);
-    if (text) $('scene-json').value = text;
+    // The service answers the scene's definition (canonical: roadmap defaults written
+    // out); an older service does not, and then this page's own memory of it may help.
+    const text = r.body.scene ? JSON.stringify(r.body.scene, null, 2) : knownScene(r.body.scene_id);
+    if (text) {
+      $('scene-json').value = text;
+      $('example').value = '';
+      rememberScene(r.body.scene_id, text);
+    }
     drawScene(text ? JSON.parse(text) : null);
+    if (st.robot && !endpointsFit(st.robot)) {
+      defaultEndpoints(st.scene);
+      poseFromStart();
+    }
     showSceneStatus(r.body);
     if (r.body.status === 'building') poll(r.body.scene_id);
   } catch (e) {
