@@ -164,6 +164,31 @@ impl<T: Serialize> IntoResponse for Json<T> {
 mod tests {
     use super::*;
 
+    /// Scene ids hash the parsed numbers, and `GET /v1/scenes/{id}` writes them back: a
+    /// number must survive write-then-parse bit for bit, or a re-posted definition could
+    /// name another scene (serde_json's fast float path is 1 ulp off on some inputs, e.g.
+    /// `0.9238795325112867`; the `float_roundtrip` feature fixes it).
+    #[test]
+    fn numbers_round_trip_bit_for_bit() {
+        let x: f64 = parse(b"0.9238795325112867").unwrap();
+        assert_eq!(serde_json::to_string(&x).unwrap(), "0.9238795325112867");
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        for _ in 0..200_000 {
+            // splitmix64: arbitrary bit patterns, every exponent and mantissa.
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            let x = f64::from_bits(z ^ (z >> 31));
+            if !x.is_finite() {
+                continue;
+            }
+            let text = serde_json::to_string(&x).unwrap();
+            let back: f64 = parse(text.as_bytes()).unwrap();
+            assert_eq!(back.to_bits(), x.to_bits(), "{text}");
+        }
+    }
+
     #[test]
     fn json_content_types() {
         assert!(is_json("application/json"));
