@@ -27,7 +27,7 @@ use armplan_api::{
     BatchItem, BatchRequest, BatchResponse, InvalidQuery, InvalidStatus, PlanRequest, PlanResponse,
     ProblemCode,
 };
-use armplan_core::planner::{Endpoint, FirstPart, PlanOutcome, PlanRest, Prepared};
+use armplan_core::planner::{Endpoint, FirstPart, PlanOutcome, Prepared};
 use armplan_core::termination::Termination;
 use axum::extract::State;
 
@@ -66,15 +66,24 @@ pub(super) async fn plan(
             FirstPart::Rest(rest) => {
                 // The deadline keeps counting from the start of the inline part.
                 let left = timeout.saturating_sub(started.elapsed());
-                finish_on_pool(&state, prepared, rest, options, left, flag).await?
+                on_pool(&state, left, flag, move |term| {
+                    rest.finish(&prepared, &options, term)
+                })
+                .await?
             }
             FirstPart::OverBudget => {
                 let left = timeout.saturating_sub(started.elapsed());
-                plan_on_pool(&state, prepared, start, goal, options, left, flag).await?
+                on_pool(&state, left, flag, move |term| {
+                    prepared.plan(&start, &goal, &options, term)
+                })
+                .await?
             }
         }
     } else {
-        plan_on_pool(&state, prepared, start, goal, options, timeout, flag).await?
+        on_pool(&state, timeout, flag, move |term| {
+            prepared.plan(&start, &goal, &options, term)
+        })
+        .await?
     };
     let result = convert::outcome(&outcome, timeout);
     state.record_plan(&result, &outcome);
@@ -84,41 +93,20 @@ pub(super) async fn plan(
     Ok(Json(PlanResponse::new(id, cache, result)))
 }
 
-/// The whole query on the plan pool, under `timeout` from when it starts there.
-async fn plan_on_pool(
+/// `work` on the plan pool, under `timeout` (and the request's cancel `flag`) from when
+/// it starts there: the whole query, or the rest of one begun inline.
+async fn on_pool<F>(
     state: &AppState,
-    prepared: Arc<Prepared>,
-    start: Endpoint,
-    goal: Endpoint,
-    options: armplan_core::planner::PlanOptions,
     timeout: Duration,
     flag: Arc<std::sync::atomic::AtomicBool>,
-) -> Result<PlanOutcome> {
+    work: F,
+) -> Result<PlanOutcome>
+where
+    F: FnOnce(&Termination) -> PlanOutcome + Send + 'static,
+{
     state
         .plans()
-        .run(move || {
-            let term = Termination::after(timeout).with_cancel(flag);
-            prepared.plan(&start, &goal, &options, &term)
-        })
-        .await
-}
-
-/// The rest of a query begun inline (the local planner, or post-processing) on the plan
-/// pool, under `timeout` from when it starts there.
-async fn finish_on_pool(
-    state: &AppState,
-    prepared: Arc<Prepared>,
-    rest: PlanRest,
-    options: armplan_core::planner::PlanOptions,
-    timeout: Duration,
-    flag: Arc<std::sync::atomic::AtomicBool>,
-) -> Result<PlanOutcome> {
-    state
-        .plans()
-        .run(move || {
-            let term = Termination::after(timeout).with_cancel(flag);
-            rest.finish(&prepared, &options, &term)
-        })
+        .run(move || work(&Termination::after(timeout).with_cancel(flag)))
         .await
 }
 
