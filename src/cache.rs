@@ -28,10 +28,11 @@
 //!   `convert`.)
 //! - **Deletion.** `DELETE` removes the scene from memory and marks a running store write
 //!   (the writer then deletes what it wrote), waits for that write to end, deletes the
-//!   store's files and removes the scene from memory once more: a request that loaded it
-//!   from the store in the meantime (its flight registered before the files went) is
-//!   dropped. When `DELETE` answers, neither memory nor the store holds the scene, and
-//!   nothing started before it can bring it back. The work runs on its own task, so a
+//!   store's files, then drops a roadmap that a concurrent request loaded from those
+//!   files meanwhile (a load that publishes later finds the files gone and is refused).
+//!   When `DELETE` answers, neither memory nor the store holds the scene, and nothing
+//!   read from the store before it can bring it back; a build from a scene posted while
+//!   the `DELETE` ran is that request's own and stays. The work runs on its own task, so a
 //!   client that hangs up mid-`DELETE` does not leave it half done.
 //! - **Build threads.** Builds run on their own rayon pool at a lower CPU priority
 //!   ([`BUILD_NICENESS`]).
@@ -99,6 +100,8 @@ struct Ready {
     prepared: Arc<Prepared>,
     /// The scene's canonical wire form (its definition for `GET`).
     scene: Arc<wire::Scene>,
+    /// Read from the store (not built): what a `DELETE` that raced the read drops.
+    loaded: bool,
     bytes: u64,
     last_used: AtomicU64,
 }
@@ -416,8 +419,15 @@ impl Cache {
             let mut inner = self.write();
             let ours = matches!(inner.entries.get(&id),
                 Some(Entry::Building(f)) if Arc::ptr_eq(f, &flight));
+            // Loaded from files that a `DELETE` has removed since: deleted, not ready
+            // (checked under the lock that `Cache::forget` takes after the removal).
+            let vanished = matches!(&outcome, Ok((_, CacheOutcome::Loaded)))
+                && self
+                    .store
+                    .as_ref()
+                    .is_some_and(|s| !s.scene_path(&id).exists());
             match outcome {
-                Ok((prepared, how)) if ours => {
+                Ok((prepared, how)) if ours && !vanished => {
                     let bytes = prepared.bytes() as u64;
                     let prepared = Arc::new(prepared);
                     inner.entries.insert(
@@ -425,6 +435,7 @@ impl Cache {
                         Entry::Ready(Arc::new(Ready {
                             prepared: prepared.clone(),
                             scene: flight.scene.clone(),
+                            loaded: how == CacheOutcome::Loaded,
                             bytes,
                             last_used: AtomicU64::new(self.tick.fetch_add(1, Ordering::Relaxed)),
                         })),
@@ -599,7 +610,7 @@ impl Cache {
     }
 
     async fn remove_now(&self, id: &str) -> Result<bool, Error> {
-        let (in_memory, write) = self.forget(id);
+        let (in_memory, write) = self.forget(id, false);
         if let Some(mut done) = write {
             // Closed (`Err`) means the writer is gone, which is done too.
             let _ = done.wait_for(|d| *d).await;
@@ -613,16 +624,22 @@ impl Cache {
             }
             _ => false,
         };
-        // A request that found the files before they went may have loaded the scene (or
-        // be loading it, as a flight registered before now): drop it.
-        let (again, _) = self.forget(id);
+        // A request that read the files before they went may have published what it
+        // loaded: drop it. (One that publishes later sees the files gone.) A roadmap
+        // built from a request's own scene since the first look stays: that request
+        // came after this DELETE began.
+        let (again, _) = self.forget(id, true);
         Ok(in_memory || in_store || again)
     }
 
     /// Removes `id` from memory (cancelling a build) and marks its store write deleted;
-    /// whether it was known, and the write's completion to wait for.
-    fn forget(&self, id: &str) -> (bool, Option<watch::Receiver<bool>>) {
+    /// whether it was known, and the write's completion to wait for. With `loaded_only`,
+    /// removes only a ready roadmap that was read from the store, and marks nothing.
+    fn forget(&self, id: &str, loaded_only: bool) -> (bool, Option<watch::Receiver<bool>>) {
         let mut inner = self.write();
+        if loaded_only && !matches!(inner.entries.get(id), Some(Entry::Ready(r)) if r.loaded) {
+            return (false, None);
+        }
         let known = match inner.entries.remove(id) {
             Some(Entry::Ready(r)) => {
                 inner.bytes -= r.bytes;
