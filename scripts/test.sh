@@ -88,9 +88,12 @@ curl -fsS "$URL/v1/scenes/$SCENE_ID" | grep -q '"status":"ready"'
 echo "scene $SCENE_ID ready"
 
 step "schemathesis against openapi.yaml (checks: all; see schemathesis.toml)"
+# One worker: with two, schemathesis 4.32.5 once failed with an internal error of its own
+# (a hypothesis FlakyFailure from a KeyError in hypothesis's lambda-source cache while two
+# threads generated coverage cases), not a finding about the service.
 ARMPLAN_TEST_SCENE_ID="$SCENE_ID" "$VENV/bin/schemathesis" --no-color --config-file schemathesis.toml \
     run openapi.yaml --url "$URL" --checks all --exclude-checks ensure_resource_availability \
-    --max-examples 30 --workers 2 --request-timeout 30 --max-time 150 \
+    --max-examples 30 --workers 1 --request-timeout 30 --max-time 150 \
     --suppress-health-check too_slow
 
 step "graceful stop (SIGTERM; exit status 0)"
