@@ -390,28 +390,19 @@ pub const DEFAULT_TIMEOUT_MS: u64 = 1_000;
 /// `limit_exceeded` for `options.wait_ms` or `options.timeout_ms` over the service's
 /// bounds, `invalid_params` for a `step` outside `[MIN_STEP, 2 pi]`.
 pub fn plan_options(o: &wire::PlanOptions, limits: &Limits) -> Result<PlanSettings, Error> {
-    let wait_ms = o.wait_ms.unwrap_or(DEFAULT_WAIT_MS.min(limits.wait_ms));
-    if wait_ms > limits.wait_ms {
-        return Err(Error::limit(
-            "options.wait_ms",
-            format!(
-                "wait_ms {wait_ms} exceeds this service's bound of {} ms",
-                limits.wait_ms
-            ),
-        ));
-    }
-    let timeout_ms = o
-        .timeout_ms
-        .unwrap_or(DEFAULT_TIMEOUT_MS.min(limits.timeout_ms));
-    if timeout_ms > limits.timeout_ms {
-        return Err(Error::limit(
-            "options.timeout_ms",
-            format!(
-                "timeout_ms {timeout_ms} exceeds this service's bound of {} ms",
-                limits.timeout_ms
-            ),
-        ));
-    }
+    let wait_ms = within(
+        "options.wait_ms",
+        o.wait_ms.unwrap_or(DEFAULT_WAIT_MS.min(limits.wait_ms)),
+        limits.wait_ms,
+        "ms",
+    )?;
+    let timeout_ms = within(
+        "options.timeout_ms",
+        o.timeout_ms
+            .unwrap_or(DEFAULT_TIMEOUT_MS.min(limits.timeout_ms)),
+        limits.timeout_ms,
+        "ms",
+    )?;
     let mut options = core::planner::PlanOptions::default();
     if let Some(step) = o.step {
         if !(MIN_STEP..=std::f64::consts::TAU).contains(&step) {
@@ -434,6 +425,26 @@ pub fn plan_options(o: &wire::PlanOptions, limits: &Limits) -> Result<PlanSettin
         wait: Duration::from_millis(wait_ms),
         timeout: Duration::from_millis(timeout_ms),
     })
+}
+
+/// `value` of the request's `field`, if within the service's `bound` (in `unit`).
+///
+/// # Errors
+/// `limit_exceeded` naming `field` when `value > bound`.
+pub fn within<T: PartialOrd + std::fmt::Display>(
+    field: &str,
+    value: T,
+    bound: T,
+    unit: &str,
+) -> Result<T, Error> {
+    if value > bound {
+        let name = field.rsplit('.').next().unwrap_or(field);
+        return Err(Error::limit(
+            field,
+            format!("{name} {value} exceeds this service's bound of {bound} {unit}"),
+        ));
+    }
+    Ok(value)
 }
 
 /// Where a plan request names its scene.

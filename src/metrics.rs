@@ -208,10 +208,12 @@ impl Metrics {
     /// The Prometheus text exposition.
     pub fn render(&self) -> String {
         let mut out = String::with_capacity(8192);
-        out.push_str(
-            "# HELP armplan_http_requests_total Requests by route pattern, method and status.\n",
+        family(
+            &mut out,
+            "armplan_http_requests_total",
+            "counter",
+            "Requests by route pattern, method and status.",
         );
-        out.push_str("# TYPE armplan_http_requests_total counter\n");
         let routes = lock(&self.routes);
         for ((route, method), s) in routes.iter() {
             for (status, n) in &s.by_status {
@@ -223,16 +225,24 @@ impl Metrics {
                 );
             }
         }
-        out.push_str("# HELP armplan_http_request_duration_seconds Request latency by route pattern and method.\n");
-        out.push_str("# TYPE armplan_http_request_duration_seconds histogram\n");
+        family(
+            &mut out,
+            "armplan_http_request_duration_seconds",
+            "histogram",
+            "Request latency by route pattern and method.",
+        );
         for ((route, method), s) in routes.iter() {
             let labels = format!("route=\"{}\",method=\"{}\"", escape(route), escape(method));
             s.latency
                 .render(&mut out, "armplan_http_request_duration_seconds", &labels);
         }
         drop(routes);
-        out.push_str("# HELP armplan_scene_cache_total Scene cache look-ups and evictions.\n");
-        out.push_str("# TYPE armplan_scene_cache_total counter\n");
+        family(
+            &mut out,
+            "armplan_scene_cache_total",
+            "counter",
+            "Scene cache look-ups and evictions.",
+        );
         for (outcome, c) in [
             ("hit", &self.cache_hits),
             ("miss", &self.cache_misses),
@@ -244,61 +254,82 @@ impl Metrics {
                 c.load(Ordering::Relaxed)
             );
         }
-        out.push_str("# HELP armplan_scene_cache_bytes Bytes of prepared roadmaps in memory.\n");
-        out.push_str("# TYPE armplan_scene_cache_bytes gauge\n");
-        let _ = writeln!(
-            out,
-            "armplan_scene_cache_bytes {}",
-            self.cache_bytes.load(Ordering::Relaxed)
+        scalar(
+            &mut out,
+            "armplan_scene_cache_bytes",
+            "gauge",
+            "Bytes of prepared roadmaps in memory.",
+            &self.cache_bytes,
         );
-        out.push_str("# HELP armplan_scene_cache_scenes Prepared roadmaps in memory.\n");
-        out.push_str("# TYPE armplan_scene_cache_scenes gauge\n");
-        let _ = writeln!(
-            out,
-            "armplan_scene_cache_scenes {}",
-            self.cache_scenes.load(Ordering::Relaxed)
+        scalar(
+            &mut out,
+            "armplan_scene_cache_scenes",
+            "gauge",
+            "Prepared roadmaps in memory.",
+            &self.cache_scenes,
         );
-        out.push_str("# HELP armplan_builds_total Scene preparations by outcome (built, loaded from the store, failed, cancelled).\n");
-        out.push_str("# TYPE armplan_builds_total counter\n");
+        family(
+            &mut out,
+            "armplan_builds_total",
+            "counter",
+            "Scene preparations by outcome (built, loaded from the store, failed, cancelled).",
+        );
         for (outcome, n) in lock(&self.builds).iter() {
             let _ = writeln!(out, "armplan_builds_total{{outcome=\"{outcome}\"}} {n}");
         }
-        out.push_str(
-            "# HELP armplan_build_duration_seconds Wall time of completed roadmap builds.\n",
+        family(
+            &mut out,
+            "armplan_build_duration_seconds",
+            "histogram",
+            "Wall time of completed roadmap builds.",
         );
-        out.push_str("# TYPE armplan_build_duration_seconds histogram\n");
         lock(&self.build_seconds).render(&mut out, "armplan_build_duration_seconds", "");
-        out.push_str("# HELP armplan_plans_total Queries by outcome and method.\n");
-        out.push_str("# TYPE armplan_plans_total counter\n");
+        family(
+            &mut out,
+            "armplan_plans_total",
+            "counter",
+            "Queries by outcome and method.",
+        );
         for ((status, method), n) in lock(&self.plans).iter() {
             let _ = writeln!(
                 out,
                 "armplan_plans_total{{status=\"{status}\",method=\"{method}\"}} {n}"
             );
         }
-        out.push_str(
-            "# HELP armplan_plan_duration_seconds Planning time per query (in the core).\n",
+        family(
+            &mut out,
+            "armplan_plan_duration_seconds",
+            "histogram",
+            "Planning time per query (in the core).",
         );
-        out.push_str("# TYPE armplan_plan_duration_seconds histogram\n");
         lock(&self.plan_seconds).render(&mut out, "armplan_plan_duration_seconds", "");
-        out.push_str(
-            "# HELP armplan_plan_motion_checks_total Certified motion checks run by queries.\n",
+        scalar(
+            &mut out,
+            "armplan_plan_motion_checks_total",
+            "counter",
+            "Certified motion checks run by queries.",
+            &self.motion_checks,
         );
-        out.push_str("# TYPE armplan_plan_motion_checks_total counter\n");
-        let _ = writeln!(
-            out,
-            "armplan_plan_motion_checks_total {}",
-            self.motion_checks.load(Ordering::Relaxed)
-        );
-        out.push_str("# HELP armplan_store_errors_total Failed store reads and writes.\n");
-        out.push_str("# TYPE armplan_store_errors_total counter\n");
-        let _ = writeln!(
-            out,
-            "armplan_store_errors_total {}",
-            self.store_errors.load(Ordering::Relaxed)
+        scalar(
+            &mut out,
+            "armplan_store_errors_total",
+            "counter",
+            "Failed store reads and writes.",
+            &self.store_errors,
         );
         out
     }
+}
+
+/// Writes a metric family's `# HELP` and `# TYPE` lines.
+fn family(out: &mut String, name: &str, kind: &str, help: &str) {
+    let _ = writeln!(out, "# HELP {name} {help}\n# TYPE {name} {kind}");
+}
+
+/// Writes a family with one unlabelled sample, `value`.
+fn scalar(out: &mut String, name: &str, kind: &str, help: &str, value: &AtomicU64) {
+    family(out, name, kind, help);
+    let _ = writeln!(out, "{name} {}", value.load(Ordering::Relaxed));
 }
 
 #[cfg(test)]

@@ -1,30 +1,21 @@
 //! Query time on the prepared paper roadmap (2,000 points): the table part and the whole
 //! query with and without post-processing, over seeded uniform and hard start/goal pairs.
 
-use armplan_core::math::Real;
 use armplan_core::planner::{Endpoint, PlanOptions, Prepared};
 use armplan_core::roadmap::RoadmapParams;
+use armplan_core::sampling;
 use armplan_core::scene::Scene;
 use armplan_core::termination::Termination;
 use criterion::{Criterion, criterion_group, criterion_main};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 
 fn pairs(prep: &Prepared, hard: bool, n: usize) -> Vec<(Endpoint, Endpoint)> {
     let c = prep.checker();
     let mut rng = ChaCha8Rng::seed_from_u64(if hard { 22 } else { 21 });
-    let mut random = || loop {
-        let q: Vec<Real> = c
-            .robot()
-            .joints()
-            .iter()
-            .map(|j| rng.random_range(j.min..=j.max))
-            .collect();
-        if c.is_valid(&q) {
-            return q;
-        }
-    };
+    let mut random =
+        || sampling::random_valid(c, &mut rng, 1_000_000).expect("a valid configuration");
     let mut out = Vec::new();
     while out.len() < n {
         let (a, b) = (random(), random());

@@ -302,17 +302,8 @@ fn json_str(s: &str) -> String {
 /// `count` hard pairs (the same, kept only when the straight joint motion is invalid).
 fn queries(checker: &CollisionChecker, count: usize, seed: u64) -> Vec<(Vec<Real>, Vec<Real>)> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut random = || loop {
-        let q: Vec<Real> = checker
-            .robot()
-            .joints()
-            .iter()
-            .map(|j| rng.random_range(j.min..=j.max))
-            .collect();
-        if checker.is_valid(&q) {
-            return q;
-        }
-    };
+    let mut random =
+        || sampling::random_valid(checker, &mut rng, 1_000_000).expect("a valid configuration");
     let mut out = Vec::with_capacity(2 * count);
     while out.len() < count {
         out.push((random(), random()));

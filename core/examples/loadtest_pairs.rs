@@ -22,8 +22,9 @@
 
 use armplan_core::math::Real;
 use armplan_core::roadmap::RoadmapParams;
+use armplan_core::sampling;
 use armplan_core::scene::Scene;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::HashSet;
 use std::fmt::Write as _;
@@ -104,17 +105,8 @@ fn main() -> Result<(), Error> {
     }
     let checker = scene.checker()?;
     let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
-    let mut random = || loop {
-        let q: Vec<Real> = checker
-            .robot()
-            .joints()
-            .iter()
-            .map(|j| rng.random_range(j.min..=j.max))
-            .collect();
-        if checker.is_valid(&q) {
-            return q;
-        }
-    };
+    let mut random =
+        || sampling::random_valid(&checker, &mut rng, 1_000_000).expect("a valid configuration");
     // Alternate uniform and hard pairs; keep only distinct (start, goal) pairs.
     let mut seen = HashSet::new();
     let mut pairs: Vec<(Vec<Real>, Vec<Real>)> = Vec::with_capacity(o.pairs);

@@ -137,6 +137,35 @@ pub fn sample(
     Ok(out)
 }
 
+/// One configuration drawn uniformly within the joint limits (one `random_range` per
+/// joint, in joint order) and redrawn until `checker` finds it valid, at most `max_draws`
+/// times; `None` if no draw was valid. The seeded query sets of tests, benchmarks and
+/// examples use it, so their sequences agree. Costs one validity check per draw.
+///
+/// ```
+/// use armplan_core::{roadmap::RoadmapParams, sampling, scene::Scene};
+/// use rand::SeedableRng;
+/// let c = Scene::paper(RoadmapParams::default()).checker().unwrap();
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+/// let q = sampling::random_valid(&c, &mut rng, 1_000).unwrap();
+/// assert!(c.is_valid(&q));
+/// ```
+pub fn random_valid<R: rand::Rng + ?Sized>(
+    checker: &CollisionChecker,
+    rng: &mut R,
+    max_draws: usize,
+) -> Option<Vec<Real>> {
+    (0..max_draws).find_map(|_| {
+        let q: Vec<Real> = checker
+            .robot()
+            .joints()
+            .iter()
+            .map(|j| rng.random_range(j.min..=j.max))
+            .collect();
+        checker.is_valid(&q).then_some(q)
+    })
+}
+
 /// The valid candidates of chunk `k`.
 fn draw_chunk(checker: &CollisionChecker, seed: u64, k: u64) -> (Vec<Real>, Vec<[Real; 3]>) {
     let robot = checker.robot();

@@ -110,25 +110,8 @@ pub(super) async fn roadmap(
             "limit must be at least 1",
         ));
     }
-    if limit > limits.export_points {
-        return Err(Error::limit(
-            "limit",
-            format!(
-                "limit {limit} exceeds this service's bound of {} points",
-                limits.export_points
-            ),
-        ));
-    }
-    let wait_ms = q.wait_ms.unwrap_or(0);
-    if wait_ms > limits.wait_ms {
-        return Err(Error::limit(
-            "wait_ms",
-            format!(
-                "wait_ms {wait_ms} exceeds this service's bound of {} ms",
-                limits.wait_ms
-            ),
-        ));
-    }
+    convert::within("limit", limit, limits.export_points, "points")?;
+    let wait_ms = convert::within("wait_ms", q.wait_ms.unwrap_or(0), limits.wait_ms, "ms")?;
     let (prepared, _) = state
         .cache()
         .get_id(&id, Duration::from_millis(wait_ms))

@@ -8,6 +8,7 @@ use crate::roadmap::paper;
 use armplan_core::math::Real;
 use armplan_core::planner::{Endpoint, EndpointError, Method, PlanOptions, PlanStatus, Prepared};
 use armplan_core::robot::JointsError;
+use armplan_core::sampling;
 use armplan_core::scene::{self, PAPER_GOAL, PAPER_START};
 use armplan_core::termination::Termination;
 use rand::{RngExt, SeedableRng};
@@ -77,18 +78,7 @@ fn paper_query_is_found_on_seeds_1_to_5_and_passes_the_dense_check() {
 }
 
 fn random_valid(prep: &Prepared, rng: &mut ChaCha8Rng) -> Vec<Real> {
-    let c = prep.checker();
-    loop {
-        let q: Vec<Real> = c
-            .robot()
-            .joints()
-            .iter()
-            .map(|j| rng.random_range(j.min..=j.max))
-            .collect();
-        if c.is_valid(&q) {
-            return q;
-        }
-    }
+    sampling::random_valid(prep.checker(), rng, 1_000_000).expect("a valid configuration")
 }
 
 struct SetReport {
