@@ -70,13 +70,7 @@ async fn a_failed_build_is_reported_and_retried_later() {
             .contains("armplan_builds_total{outcome=\"failed\"} 2")
     );
     // A good scene still builds.
-    let ok = call(
-        &app,
-        "POST",
-        "/v1/plan",
-        Some(&plan_body(&paper(SMALL), &paper_start(), &paper_goal())),
-    )
-    .await;
+    let ok = plan_paper_query(&app, &paper(SMALL)).await;
     assert_eq!(ok.status, 200);
 }
 
@@ -126,13 +120,7 @@ async fn a_restart_serves_known_scenes_from_the_store() {
     let scene = paper(SMALL);
     let id = {
         let (app, state) = service(config(Some(dir.path())));
-        let r = call(
-            &app,
-            "POST",
-            "/v1/plan",
-            Some(&plan_body(&scene, &paper_start(), &paper_goal())),
-        )
-        .await;
+        let r = plan_paper_query(&app, &scene).await;
         assert_eq!(r.body["cache"], "built");
         assert!(state.cache().flush(Duration::from_secs(30)).await);
         r.body["scene_id"].as_str().unwrap().to_owned()
@@ -218,13 +206,7 @@ async fn an_unwritable_data_dir_degrades_to_memory_only() {
     let blocked = dir.path().join("not-a-dir");
     std::fs::write(&blocked, b"x").unwrap();
     let (app, _) = service(config(Some(&blocked)));
-    let r = call(
-        &app,
-        "POST",
-        "/v1/plan",
-        Some(&plan_body(&paper(SMALL), &paper_start(), &paper_goal())),
-    )
-    .await;
+    let r = plan_paper_query(&app, &paper(SMALL)).await;
     assert_eq!(r.status, 200);
     assert_eq!(r.body["cache"], "built");
 }

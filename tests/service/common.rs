@@ -102,6 +102,17 @@ pub fn plan_body(scene: &Value, start: &Value, goal: &Value) -> Value {
     json!({"scene": scene, "start": start, "goal": goal})
 }
 
+/// `POST /v1/plan` of the paper's start and goal on `scene` (inline).
+pub async fn plan_paper_query(app: &Router, scene: &Value) -> Reply {
+    call(
+        app,
+        "POST",
+        "/v1/plan",
+        Some(&plan_body(scene, &paper_start(), &paper_goal())),
+    )
+    .await
+}
+
 /// Re-checks a returned path against `scene` with the core's checker (not the planner):
 /// at least two waypoints, each within limits and collision-free, each motion between
 /// consecutive waypoints certified, and each reported position the waypoint's FK.

@@ -177,13 +177,7 @@ async fn invalid_scenes_name_the_field() {
         is_problem(&r, 422, code);
         assert_eq!(r.field(), field, "{scene}");
         // The same scene inline in a plan request: the field sits under `scene`.
-        let r = call(
-            &app,
-            "POST",
-            "/v1/plan",
-            Some(&plan_body(&scene, &paper_start(), &paper_goal())),
-        )
-        .await;
+        let r = plan_paper_query(&app, &scene).await;
         is_problem(&r, 422, code);
         assert_eq!(r.field(), format!("scene.{field}"));
     }

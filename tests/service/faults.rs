@@ -371,13 +371,7 @@ async fn a_panic_inside_a_build_fails_that_build_with_500_and_nothing_else() {
     });
     let doomed = json!({"robot": "pi-5dof", "roadmap": {"samples": 50, "seed": SEED}});
     for _ in 0..2 {
-        let r = call(
-            &app,
-            "POST",
-            "/v1/plan",
-            Some(&plan_body(&doomed, &paper_start(), &paper_goal())),
-        )
-        .await;
+        let r = plan_paper_query(&app, &doomed).await;
         assert_eq!(r.status, 500, "{:?}", r.body);
         assert_eq!(r.code(), "internal");
         assert!(!r.body["detail"].as_str().unwrap().contains("injected"));
@@ -397,13 +391,7 @@ async fn a_panic_inside_a_build_fails_that_build_with_500_and_nothing_else() {
     assert_eq!(state.cache().builds_pending(), 0);
     assert_eq!(state.cache().builds_running(), 0);
     let scene = paper(SMALL);
-    let r = call(
-        &app,
-        "POST",
-        "/v1/plan",
-        Some(&plan_body(&scene, &paper_start(), &paper_goal())),
-    )
-    .await;
+    let r = plan_paper_query(&app, &scene).await;
     assert_eq!(r.status, 200);
     check_path(&scene, &r.body["path"]);
     assert_eq!(call(&app, "GET", "/healthz", None).await.status, 200);

@@ -124,13 +124,7 @@ async fn builds_are_bounded_and_overload_is_503_at_once() {
     assert_eq!((accepted, refused), (3, 5));
     // A plan on a new scene is refused the same way, without waiting.
     let started = Instant::now();
-    let r = call(
-        &app,
-        "POST",
-        "/v1/plan",
-        Some(&plan_body(&paper(950), &paper_start(), &paper_goal())),
-    )
-    .await;
+    let r = plan_paper_query(&app, &paper(950)).await;
     assert_eq!(r.code(), "overloaded");
     assert!(started.elapsed() < Duration::from_millis(500));
     // The pending builds stop when deleted; the pool admits again.
