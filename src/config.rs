@@ -12,6 +12,9 @@ use clap::{Args, ValueEnum};
 /// One GiB.
 const GIB: u64 = 1 << 30;
 
+/// Default byte budget of the store ([`Config::store_bytes`]).
+pub const DEFAULT_STORE_BYTES: u64 = 20 * GIB;
+
 /// Bounds on what one request may ask for. Each exceeded bound is a `422 limit_exceeded`
 /// (or `413 body_too_large` for the body) naming the field at fault.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -33,6 +36,10 @@ pub struct Limits {
     pub timeout_ms: u64,
     /// Largest `limit` of a roadmap export (points).
     pub export_points: usize,
+    /// A build's time budget (ms): a scene whose build is estimated longer is refused
+    /// before any work (`422 limit_exceeded`), and a build that runs longer is stopped
+    /// (`422 scene_failed`).
+    pub build_ms: u64,
 }
 
 impl Default for Limits {
@@ -46,6 +53,7 @@ impl Default for Limits {
             wait_ms: 120_000,
             timeout_ms: 10_000,
             export_points: 30_000,
+            build_ms: 120_000,
         }
     }
 }
@@ -91,6 +99,9 @@ pub struct Config {
     pub data_dir: Option<PathBuf>,
     /// Byte budget of the in-memory roadmap cache.
     pub cache_bytes: u64,
+    /// Byte budget of the store's files: past it, the least recently used stored scenes
+    /// are deleted.
+    pub store_bytes: u64,
     /// Request bounds.
     pub limits: Limits,
     /// Roadmap builds (and store loads) running at once.
@@ -112,6 +123,7 @@ impl Default for Config {
         Self {
             data_dir: None,
             cache_bytes: 4 * GIB,
+            store_bytes: DEFAULT_STORE_BYTES,
             limits: Limits::default(),
             build_concurrency: 1,
             build_queue: 16,
@@ -148,6 +160,13 @@ pub struct ServeArgs {
     /// is refused before any work.
     #[arg(long, env = "ARMPLAN_CACHE_BYTES", default_value_t = 4 * GIB)]
     pub cache_bytes: u64,
+    /// Byte budget of the roadmap store on disk. The default, 20 GiB, holds about two
+    /// hundred paper-size roadmaps (~96 MB each); past it the least recently used stored
+    /// scenes are deleted (a scene also in memory keeps being served from there, and a
+    /// scene being prepared or written is never deleted). Deleted scenes are rebuilt when
+    /// they are sent again; by id they are unknown.
+    #[arg(long, env = "ARMPLAN_STORE_BYTES", default_value_t = DEFAULT_STORE_BYTES)]
+    pub store_bytes: u64,
     /// Largest request body (bytes).
     #[arg(long, env = "ARMPLAN_MAX_BODY_BYTES", default_value_t = Limits::default().body_bytes)]
     pub max_body_bytes: usize,
@@ -172,6 +191,11 @@ pub struct ServeArgs {
     /// Largest roadmap export `limit` (points).
     #[arg(long, env = "ARMPLAN_MAX_EXPORT_POINTS", default_value_t = Limits::default().export_points)]
     pub max_export_points: usize,
+    /// A build's time budget (milliseconds): a scene whose build is estimated to take
+    /// longer is refused before any work (422 limit_exceeded, naming the estimate), and a
+    /// build that runs longer is stopped (422 scene_failed).
+    #[arg(long, env = "ARMPLAN_MAX_BUILD_MS", default_value_t = Limits::default().build_ms)]
+    pub max_build_ms: u64,
     /// Roadmap builds running at once (each build is itself parallel over all cores).
     #[arg(long, env = "ARMPLAN_BUILD_CONCURRENCY", default_value_t = 1)]
     pub build_concurrency: usize,
@@ -196,6 +220,7 @@ impl ServeArgs {
         Config {
             data_dir: (!self.no_store).then(|| self.data_dir.clone()),
             cache_bytes: self.cache_bytes,
+            store_bytes: self.store_bytes,
             limits: Limits {
                 body_bytes: self.max_body_bytes,
                 samples: self.max_samples,
@@ -205,6 +230,7 @@ impl ServeArgs {
                 wait_ms: self.max_wait_ms,
                 timeout_ms: self.max_timeout_ms,
                 export_points: self.max_export_points,
+                build_ms: self.max_build_ms,
             },
             build_concurrency: self.build_concurrency.max(1),
             build_queue: self.build_queue,

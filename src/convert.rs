@@ -6,6 +6,9 @@
 //! that read a scene take the `prefix` under which the scene sits in the body (`"scene"`
 //! in plan requests, `""` when the scene is the body).
 
+mod status;
+pub use status::scene_status;
+
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -114,6 +117,26 @@ pub fn scene(
         obstacles: s.obstacles.clone(),
         roadmap: wire_params(scene.params()),
     });
+    let cost = crate::scenes::cost::estimate(&canonical);
+    if cost.total_ms() > limits.build_ms as f64 {
+        let field = if cost.obstacle_bound() {
+            join(prefix, "obstacles")
+        } else {
+            rp("samples")
+        };
+        return Err(Error::limit(
+            field,
+            format!(
+                "the build is estimated at {:.0} ms (tables {:.0} ms, edge checks {:.0} ms), \
+                 more than this service's build budget of {} ms; use fewer samples or \
+                 sheets, or simpler obstacles",
+                cost.total_ms(),
+                cost.tables_ms,
+                cost.edges_ms,
+                limits.build_ms
+            ),
+        ));
+    }
     Ok(SceneInput { scene, canonical })
 }
 

@@ -163,5 +163,25 @@ impl IntoResponse for Error {
     }
 }
 
+impl From<crate::scenes::ScenesError> for Error {
+    fn from(e: crate::scenes::ScenesError) -> Self {
+        use crate::scenes::ScenesError as S;
+        let detail = e.to_string();
+        match e {
+            S::Overloaded { retry_after_s, .. } => Self::overloaded(detail, retry_after_s),
+            S::BuildTimeout { retry_after_s, .. } => Self::Unavailable {
+                code: ProblemCode::BuildTimeout,
+                detail,
+                retry_after_s,
+            },
+            S::Failed { .. } => Self::client(ProblemCode::SceneFailed, detail),
+            S::Deleted { .. } | S::Unknown { .. } => {
+                Self::field(ProblemCode::UnknownScene, "scene_id", detail)
+            }
+            S::Internal(cause) => Self::Internal(cause),
+        }
+    }
+}
+
 /// A handler's result.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -13,7 +13,8 @@
 //! - [`extract`]: the JSON extractor whose rejections are our problems.
 //! - [`error`]: the one error type and its one `IntoResponse`.
 //! - [`convert`]: wire types to validated core types (and back).
-//! - [`cache`]: prepared scenes in memory: byte budget, LRU, single-flight builds.
+//! - [`scenes`]: prepared scenes: registry (byte budget, LRU, failures), single-flight
+//!   builds, the build pool, store write-behind and the `DELETE` protocol.
 //! - [`store`]: prepared roadmaps on disk under the data directory.
 //! - [`exec`]: bounded blocking pools and cancel-on-drop.
 //! - [`metrics`]: the Prometheus registry.
@@ -28,7 +29,6 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod cache;
 pub mod config;
 pub mod convert;
 pub mod error;
@@ -36,6 +36,7 @@ pub mod exec;
 pub mod extract;
 pub mod metrics;
 pub mod routes;
+pub mod scenes;
 pub mod store;
 pub mod telemetry;
 
@@ -47,12 +48,12 @@ use std::time::Duration;
 use armplan_api::CacheOutcome;
 use armplan_core::planner::{PlanOutcome, Prepared};
 
-use crate::cache::{BuildLimits, Cache};
 use crate::config::Config;
 use crate::convert::SceneRef;
 use crate::error::Error;
 use crate::exec::Pool;
 use crate::metrics::Metrics;
+use crate::scenes::{BuildLimits, Scenes};
 use crate::store::Store;
 
 /// How long shutdown waits for builds and store writes in progress.
@@ -61,7 +62,7 @@ pub const SHUTDOWN_FLUSH: Duration = Duration::from_secs(30);
 struct Shared {
     config: Config,
     metrics: Arc<Metrics>,
-    cache: Arc<Cache>,
+    scenes: Arc<Scenes>,
     plans: Pool,
     shutting_down: AtomicBool,
 }
@@ -78,9 +79,9 @@ impl AppState {
         let store = config
             .data_dir
             .as_deref()
-            .and_then(|dir| Store::open(dir, metrics.clone()))
+            .and_then(|dir| Store::open(dir, config.store_bytes, metrics.clone()))
             .map(Arc::new);
-        let cache = Cache::new(
+        let scenes = Scenes::new(
             config.cache_bytes,
             store,
             metrics.clone(),
@@ -89,6 +90,7 @@ impl AppState {
                 queue: config.build_queue,
                 retry_after_s: config.retry_after_s,
                 faults: config.faults,
+                budget: Duration::from_millis(config.limits.build_ms),
             },
         );
         let plans = Pool::new(
@@ -100,7 +102,7 @@ impl AppState {
         Self(Arc::new(Shared {
             config,
             metrics,
-            cache,
+            scenes,
             plans,
             shutting_down: AtomicBool::new(false),
         }))
@@ -116,9 +118,9 @@ impl AppState {
         &self.0.metrics
     }
 
-    /// The scene cache.
-    pub fn cache(&self) -> &Arc<Cache> {
-        &self.0.cache
+    /// The prepared scenes.
+    pub fn scenes(&self) -> &Arc<Scenes> {
+        &self.0.scenes
     }
 
     /// The pool that runs plans, IK and exports.
@@ -152,11 +154,11 @@ impl AppState {
         wait: Duration,
     ) -> Result<(Arc<Prepared>, CacheOutcome), Error> {
         match scene {
-            SceneRef::Id(id) => self.0.cache.get_id(id, wait).await,
+            SceneRef::Id(id) => Ok(self.0.scenes.get_id(id, wait).await?),
             SceneRef::Inline(s) => {
                 let input =
                     convert::scene(s, "scene", &self.0.config.limits, self.0.config.cache_bytes)?;
-                self.0.cache.get(input, wait).await
+                Ok(self.0.scenes.get(input, wait).await?)
             }
         }
     }
@@ -204,8 +206,8 @@ pub async fn serve(
             tracing::info!("shutting down: finishing requests in flight");
         })
         .await?;
-    state.cache().cancel_builds();
-    if !state.cache().flush(SHUTDOWN_FLUSH).await {
+    state.scenes().cancel_builds();
+    if !state.scenes().flush(SHUTDOWN_FLUSH).await {
         tracing::warn!("builds or store writes were still running at shutdown");
     }
     tracing::info!("stopped");

@@ -107,6 +107,9 @@ pub struct Metrics {
     plan_seconds: Mutex<Histogram>,
     motion_checks: AtomicU64,
     store_errors: AtomicU64,
+    store_bytes: AtomicU64,
+    store_scenes: AtomicU64,
+    store_evictions: AtomicU64,
 }
 
 impl Default for Metrics {
@@ -124,6 +127,9 @@ impl Default for Metrics {
             plan_seconds: Mutex::new(Histogram::new(&PLAN_BUCKETS)),
             motion_checks: AtomicU64::new(0),
             store_errors: AtomicU64::new(0),
+            store_bytes: AtomicU64::new(0),
+            store_scenes: AtomicU64::new(0),
+            store_evictions: AtomicU64::new(0),
         }
     }
 }
@@ -198,6 +204,17 @@ impl Metrics {
     /// Counts a failed store read or write.
     pub fn store_error(&self) {
         self.store_errors.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Sets the bytes and the number of scenes in the store.
+    pub fn store_size(&self, bytes: u64, scenes: usize) {
+        self.store_bytes.store(bytes, Ordering::Relaxed);
+        self.store_scenes.store(scenes as u64, Ordering::Relaxed);
+    }
+
+    /// Counts a stored scene deleted to keep the store within its budget.
+    pub fn store_eviction(&self) {
+        self.store_evictions.fetch_add(1, Ordering::Relaxed);
     }
 
     /// Builds that ran to completion (roadmaps computed, not loads).
@@ -316,6 +333,27 @@ impl Metrics {
             "counter",
             "Failed store reads and writes.",
             &self.store_errors,
+        );
+        scalar(
+            &mut out,
+            "armplan_store_bytes",
+            "gauge",
+            "Bytes of the roadmap store's files.",
+            &self.store_bytes,
+        );
+        scalar(
+            &mut out,
+            "armplan_store_scenes",
+            "gauge",
+            "Scenes in the roadmap store.",
+            &self.store_scenes,
+        );
+        scalar(
+            &mut out,
+            "armplan_store_evictions_total",
+            "counter",
+            "Stored scenes deleted to keep the store within its byte budget.",
+            &self.store_evictions,
         );
         out
     }

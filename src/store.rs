@@ -10,24 +10,27 @@
 //!   presence marks a complete entry. It is what lets a request that names the scene only
 //!   by id rebuild the `Scene` after a restart.
 //!
+//! The files may take `--store-bytes` together: after each write the least recently
+//! used scenes (by the store's own reads and writes; at start by modification time) are
+//! deleted until they fit ([`Store::evict`]).
+//!
 //! Every read failure is a miss, never a crash: a missing, truncated, corrupt, foreign
 //! (another scene's) or old-format file is skipped with a warning, and the caller rebuilds
 //! (the rebuild overwrites it). A write failure (full disk, read-only directory) logs a
 //! warning; a directory that refuses writes switches the store to read-only, so the
 //! service runs on from memory. All methods do blocking I/O: call them off the runtime.
 
+use std::collections::HashMap;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 use armplan_api as wire;
 use armplan_core::roadmap::{Roadmap, storage};
 use armplan_core::scene::Scene;
 use serde::{Deserialize, Serialize};
 
-use crate::config::Limits;
-use crate::convert::{self, SceneInput};
 use crate::metrics::Metrics;
 
 /// Version of the `.scene.json` layout.
@@ -43,8 +46,8 @@ struct SceneFile {
 
 /// A scene known to the store.
 pub struct StoredScene {
-    /// The scene, validated again (and its hash checked against the file name).
-    pub input: SceneInput,
+    /// The scene in its canonical wire form, as written (not validated here).
+    pub scene: wire::Scene,
     /// Statistics of its stored roadmap.
     pub stats: wire::SceneStats,
 }
@@ -55,6 +58,51 @@ pub struct Store {
     dir: PathBuf,
     writable: AtomicBool,
     metrics: Arc<Metrics>,
+    budget: u64,
+    index: Mutex<Index>,
+}
+
+/// The files of the store by scene, with their bytes and last use: what the budget is
+/// kept by. Built from the directory at open (last use from the files' modification
+/// times), then kept by the store's own reads, writes and deletions.
+#[derive(Debug, Default)]
+struct Index {
+    scenes: HashMap<String, Entry>,
+    bytes: u64,
+    tick: u64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    bytes: u64,
+    last_used: u64,
+}
+
+impl Index {
+    fn touch(&mut self, id: &str) {
+        self.tick += 1;
+        if let Some(e) = self.scenes.get_mut(id) {
+            e.last_used = self.tick;
+        }
+    }
+
+    fn insert(&mut self, id: &str, bytes: u64) {
+        self.tick += 1;
+        let new = Entry {
+            bytes,
+            last_used: self.tick,
+        };
+        if let Some(old) = self.scenes.insert(id.to_owned(), new) {
+            self.bytes -= old.bytes;
+        }
+        self.bytes += bytes;
+    }
+
+    fn remove(&mut self, id: &str) {
+        if let Some(old) = self.scenes.remove(id) {
+            self.bytes -= old.bytes;
+        }
+    }
 }
 
 /// Whether `id` looks like a scene id (32 lowercase hex digits): the only names the store
@@ -67,9 +115,11 @@ pub fn valid_id(id: &str) -> bool {
 }
 
 impl Store {
-    /// Opens (creating) the store directory. If it cannot be created or written to, the
-    /// store is opened read-only (or not at all, when it does not exist) with a warning.
-    pub fn open(dir: &Path, metrics: Arc<Metrics>) -> Option<Self> {
+    /// Opens (creating) the store directory, whose files may take `budget` bytes (see
+    /// [`Store::evict`]). If it cannot be created or written to, the store is opened
+    /// read-only (or not at all, when it does not exist) with a warning. Reads the
+    /// directory once to index its files: `O(f log f)` for `f` files.
+    pub fn open(dir: &Path, budget: u64, metrics: Arc<Metrics>) -> Option<Self> {
         if let Err(e) = std::fs::create_dir_all(dir) {
             tracing::warn!(dir = %dir.display(), error = %e,
                 "cannot create the data directory; prepared roadmaps stay in memory only");
@@ -86,11 +136,63 @@ impl Store {
             tracing::warn!(dir = %dir.display(),
                 "the data directory is not writable; stored roadmaps are read, new ones stay in memory only");
         }
+        let index = index_directory(dir);
+        metrics.store_size(index.bytes, index.scenes.len());
         Some(Self {
             dir: dir.to_owned(),
             writable: AtomicBool::new(writable),
             metrics,
+            budget,
+            index: Mutex::new(index),
         })
+    }
+
+    fn index(&self) -> std::sync::MutexGuard<'_, Index> {
+        self.index.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn publish_size(&self, index: &Index) {
+        self.metrics.store_size(index.bytes, index.scenes.len());
+    }
+
+    /// Bytes of the store's files, as indexed.
+    pub fn bytes(&self) -> u64 {
+        self.index().bytes
+    }
+
+    /// Deletes the least recently used scenes' files until the store fits its budget,
+    /// sparing every scene for which `keep` is true (one being prepared or written, the
+    /// one just written); the ids deleted. `O(n log n)` for `n` stored scenes, when over
+    /// the budget; `O(1)` otherwise. Call it off the runtime, without holding a lock
+    /// that `keep` takes.
+    pub fn evict(&self, keep: impl Fn(&str) -> bool) -> Vec<String> {
+        let candidates: Vec<(u64, String)> = {
+            let index = self.index();
+            if index.bytes <= self.budget {
+                return Vec::new();
+            }
+            let mut c: Vec<_> = index
+                .scenes
+                .iter()
+                .map(|(id, e)| (e.last_used, id.clone()))
+                .collect();
+            c.sort();
+            c
+        };
+        let mut evicted = Vec::new();
+        for (_, id) in candidates {
+            if self.index().bytes <= self.budget {
+                break;
+            }
+            if keep(&id) {
+                continue;
+            }
+            self.remove(&id);
+            self.metrics.store_eviction();
+            tracing::info!(scene_id = %id, "deleted from the store to keep it within its budget");
+            evicted.push(id);
+        }
+        evicted
     }
 
     /// The directory.
@@ -108,8 +210,9 @@ impl Store {
         self.dir.join(format!("{id}.scene.json"))
     }
 
-    /// The stored scene `id`, if its `.scene.json` is present and sound. A corrupt or
-    /// foreign file is a miss with a warning.
+    /// The stored scene `id` as written, if its `.scene.json` is present and parses as
+    /// this format and this id. A corrupt or foreign file is a miss with a warning. The
+    /// caller validates the scene (and rejects it with [`Store::reject`]).
     pub fn scene(&self, id: &str) -> Option<StoredScene> {
         if !valid_id(id) {
             return None;
@@ -134,40 +237,34 @@ impl Store {
             self.warn_read(&path, "another format version or another scene");
             return None;
         }
-        // Limits may have changed since the scene was stored: only the core's own bounds
-        // apply to what the store already holds.
-        let unbounded = Limits {
-            samples: usize::MAX,
-            obstacles: usize::MAX,
-            mesh_triangles: usize::MAX,
-            ..Limits::default()
-        };
-        match convert::scene(&file.scene, "", &unbounded, u64::MAX) {
-            Ok(input) if input.scene.hash().id() == id => Some(StoredScene {
-                input,
-                stats: file.stats,
-            }),
-            Ok(_) => {
-                self.warn_read(
-                    &path,
-                    "the scene hashes to another id (written by another version?)",
-                );
-                None
-            }
-            Err(e) => {
-                self.warn_read(&path, &format!("the stored scene is invalid: {e}"));
-                None
-            }
-        }
+        self.index().touch(id);
+        Some(StoredScene {
+            scene: file.scene,
+            stats: file.stats,
+        })
     }
 
-    /// The stored roadmap of `scene`, if its file is present and sound (format version,
-    /// hash, checksums). A bad file is a miss with a warning.
+    /// Counts and logs a stored scene `id` that its reader found unusable (it will be
+    /// rebuilt).
+    pub fn reject(&self, id: &str, why: &str) {
+        self.warn_read(&self.scene_path(id), why);
+    }
+
+    /// The stored roadmap of `scene`, if the entry is whole (the roadmap file and, written
+    /// after it, the scene file) and the roadmap sound (format version, hash, checksums).
+    /// A roadmap without its scene file (a crash between the two writes) or a bad file is
+    /// a miss; the caller rebuilds, and the rebuild's save completes the entry.
     pub fn load(&self, scene: &Scene) -> Option<Roadmap> {
         let id = scene.hash().id();
+        if !self.scene_path(&id).exists() {
+            return None;
+        }
         let path = self.roadmap_path(&id);
         match storage::load(&path, Some(&scene.hash().0)) {
-            Ok((roadmap, _)) => Some(roadmap),
+            Ok((roadmap, _)) => {
+                self.index().touch(&id);
+                Some(roadmap)
+            }
             Err(storage::StorageError::Io(e)) if e.kind() == io::ErrorKind::NotFound => None,
             Err(e) => {
                 self.warn_read(&path, &e.to_string());
@@ -182,9 +279,16 @@ impl Store {
             "skipping a stored roadmap file; the scene will be rebuilt");
     }
 
-    /// Writes a prepared roadmap and its scene file. Failures are logged, not returned:
-    /// the roadmap stays served from memory.
-    pub fn save(&self, input: &wire::Scene, scene: &Scene, roadmap: &Roadmap) {
+    /// Writes a prepared roadmap and its scene file (the scene in canonical wire form,
+    /// with the roadmap's statistics). Failures are logged, not returned: the roadmap
+    /// stays served from memory.
+    pub fn save(
+        &self,
+        input: &wire::Scene,
+        scene: &Scene,
+        roadmap: &Roadmap,
+        stats: &wire::SceneStats,
+    ) {
         if !self.writable.load(Ordering::Relaxed) {
             return;
         }
@@ -195,13 +299,25 @@ impl Store {
                     format: SCENE_FORMAT,
                     scene_id: id.clone(),
                     scene: input.clone(),
-                    stats: convert::stats(roadmap.stats()),
+                    stats: stats.clone(),
                 };
                 let json = serde_json::to_vec_pretty(&file).map_err(io::Error::other)?;
                 write_atomic(&self.scene_path(&id), &json)
             });
+        match &result {
+            Ok(()) => {
+                let bytes = [self.roadmap_path(&id), self.scene_path(&id)]
+                    .iter()
+                    .filter_map(|p| std::fs::metadata(p).ok())
+                    .map(|m| m.len())
+                    .sum();
+                let mut index = self.index();
+                index.insert(&id, bytes);
+                self.publish_size(&index);
+            }
+            Err(_) => self.metrics.store_error(),
+        }
         if let Err(e) = result {
-            self.metrics.store_error();
             let read_only = matches!(
                 e.kind(),
                 io::ErrorKind::PermissionDenied | io::ErrorKind::ReadOnlyFilesystem
@@ -219,6 +335,11 @@ impl Store {
         if !valid_id(id) {
             return false;
         }
+        {
+            let mut index = self.index();
+            index.remove(id);
+            self.publish_size(&index);
+        }
         let mut any = false;
         for path in [self.scene_path(id), self.roadmap_path(id)] {
             match std::fs::remove_file(&path) {
@@ -232,6 +353,40 @@ impl Store {
         }
         any
     }
+}
+
+/// The index of the store files in `dir`: each scene's `.roadmap` and `.scene.json` bytes
+/// together, ordered by their latest modification time (a roadmap left without its scene
+/// file is indexed too, so its bytes count and it can be evicted).
+fn index_directory(dir: &Path) -> Index {
+    let mut found: HashMap<String, (u64, std::time::SystemTime)> = HashMap::new();
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(id) = name
+            .strip_suffix(".roadmap")
+            .or_else(|| name.strip_suffix(".scene.json"))
+        else {
+            continue;
+        };
+        if !valid_id(id) {
+            continue;
+        }
+        let Ok(meta) = entry.metadata() else { continue };
+        let modified = meta.modified().unwrap_or(std::time::UNIX_EPOCH);
+        let e = found
+            .entry(id.to_owned())
+            .or_insert((0, std::time::UNIX_EPOCH));
+        e.0 += meta.len();
+        e.1 = e.1.max(modified);
+    }
+    let mut by_age: Vec<_> = found.into_iter().collect();
+    by_age.sort_by_key(|(id, (_, modified))| (*modified, id.clone()));
+    let mut index = Index::default();
+    for (id, (bytes, _)) in by_age {
+        index.insert(&id, bytes);
+    }
+    index
 }
 
 /// Whether `name` is a temporary file of an atomic write (`.{file}.tmp-{pid}-{n}`):
@@ -296,6 +451,42 @@ mod tests {
         assert!(is_temporary(".0123.scene.json.tmp-41-7"));
         assert!(!is_temporary("0123456789abcdef0123456789abcdef.roadmap"));
         assert!(!is_temporary(".armplan-write-probe"));
+    }
+
+    #[test]
+    fn over_its_budget_the_store_deletes_the_least_recently_used_scenes() {
+        let dir = tempfile::tempdir().unwrap();
+        let id = |i: u32| format!("{i:032x}");
+        let t0 = std::time::SystemTime::now() - std::time::Duration::from_secs(1000);
+        for i in 0..4u32 {
+            for (suffix, len) in [(".roadmap", 900), (".scene.json", 100)] {
+                let path = dir.path().join(format!("{}{suffix}", id(i)));
+                let f = std::fs::File::create(&path).unwrap();
+                f.set_len(len).unwrap();
+                // Scene 2 is the oldest, then 0, 1, 3.
+                let age = [1u64, 2, 0, 3][i as usize];
+                f.set_modified(t0 + std::time::Duration::from_secs(age))
+                    .unwrap();
+            }
+        }
+        std::fs::write(dir.path().join("unrelated.txt"), b"x").unwrap();
+        let metrics = Arc::new(Metrics::default());
+        let store = Store::open(dir.path(), 2_500, metrics.clone()).unwrap();
+        assert_eq!(store.bytes(), 4_000);
+        // A read makes scene 0 the most recently used.
+        store.index().touch(&id(0));
+        // Scene 1 is pinned: 2 goes, then 3 (1 spared), then it fits.
+        assert_eq!(store.evict(|k| k == id(1)), vec![id(2), id(3)]);
+        assert_eq!(store.bytes(), 2_000);
+        for i in [2, 3] {
+            assert!(!store.roadmap_path(&id(i)).exists());
+            assert!(!store.scene_path(&id(i)).exists());
+        }
+        assert!(store.scene_path(&id(0)).exists() && store.scene_path(&id(1)).exists());
+        assert!(store.evict(|_| false).is_empty(), "within the budget");
+        let text = metrics.render();
+        assert!(text.contains("armplan_store_evictions_total 2"), "{text}");
+        assert!(text.contains("armplan_store_bytes 2000"));
     }
 
     #[test]

@@ -20,8 +20,8 @@ pub(super) async fn readyz(State(state): State<AppState>) -> (StatusCode, Json<R
         } else {
             ReadyStatus::NotReady
         },
-        scenes_ready: state.cache().ready_count(),
-        builds_running: state.cache().builds_running(),
+        scenes_ready: state.scenes().ready_count(),
+        builds_running: state.scenes().builds_running(),
     };
     let status = if ready {
         StatusCode::OK

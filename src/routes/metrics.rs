@@ -21,7 +21,7 @@ pub(super) async fn metrics(State(state): State<AppState>) -> impl IntoResponse 
          # TYPE armplan_builds_in_flight gauge\n\
          armplan_builds_in_flight {}\n",
         state.plans().in_flight(),
-        state.cache().builds_pending()
+        state.scenes().builds_pending()
     );
     (
         [(

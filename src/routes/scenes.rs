@@ -11,10 +11,10 @@ use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
 
 use crate::AppState;
-use crate::cache::{self, Lookup};
 use crate::convert;
 use crate::error::{Error, Result};
 use crate::extract::Json;
+use crate::scenes::Lookup;
 
 /// Default `limit` of a roadmap export (points).
 const DEFAULT_EXPORT_POINTS: usize = 5_000;
@@ -39,11 +39,11 @@ pub(super) async fn create(
     let id = input.scene.hash().id();
     // The answer leaves the definition out: the client has just sent it, and a scene
     // (a mesh, a long DH table) can be large.
-    let lookup = match state.cache().lookup(&id).await? {
+    let lookup = match state.scenes().lookup(&id).await? {
         Some((l @ (Lookup::Ready(_) | Lookup::Building), _)) => l,
-        Some((Lookup::Failed(_), _)) | None => state.cache().ensure(input)?,
+        Some((Lookup::Failed(_), _)) | None => state.scenes().ensure(input)?,
     };
-    let status = cache::status(&id, lookup);
+    let status = convert::scene_status(&id, lookup);
     let code = match status.status {
         armplan_api::BuildState::Building => StatusCode::ACCEPTED,
         _ => StatusCode::OK,
@@ -62,10 +62,10 @@ pub(super) async fn status(
     path: std::result::Result<Path<String>, PathRejection>,
 ) -> Result<Json<SceneStatus>> {
     let id = scene_id(path)?;
-    match state.cache().lookup(&id).await? {
+    match state.scenes().lookup(&id).await? {
         Some((l, scene)) => Ok(Json(SceneStatus {
             scene: Some(Scene::clone(&scene)),
-            ..cache::status(&id, l)
+            ..convert::scene_status(&id, l)
         })),
         None => Err(Error::unknown_scene(&id)),
     }
@@ -77,7 +77,7 @@ pub(super) async fn delete(
     path: std::result::Result<Path<String>, PathRejection>,
 ) -> Result<StatusCode> {
     let id = scene_id(path)?;
-    if state.cache().remove(&id).await? {
+    if state.scenes().remove(&id).await? {
         Ok(StatusCode::NO_CONTENT)
     } else {
         Err(Error::unknown_scene(&id))
@@ -113,7 +113,7 @@ pub(super) async fn roadmap(
     convert::within("limit", limit, limits.export_points, "points")?;
     let wait_ms = convert::within("wait_ms", q.wait_ms.unwrap_or(0), limits.wait_ms, "ms")?;
     let (prepared, _) = state
-        .cache()
+        .scenes()
         .get_id(&id, Duration::from_millis(wait_ms))
         .await?;
     // Thousands of points, nodes and edges: serialise off the runtime.

@@ -58,7 +58,7 @@ async fn a_failed_build_is_reported_and_retried_later() {
         p.body["scene_id"].as_str().unwrap().to_owned()
     };
     // The POST started a new attempt (a failure does not poison the id).
-    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
     let status = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
     assert_eq!(status.status, 200);
     assert_eq!(status.body["status"], "failed");
@@ -89,13 +89,16 @@ async fn the_least_recently_used_scene_is_evicted_under_a_small_budget() {
         call(&app, "POST", "/v1/plan", Some(&plan(&a))).await.body["cache"],
         "built"
     );
-    assert_eq!(state.cache().ready_count(), 1);
+    assert_eq!(state.scenes().ready_count(), 1);
+    // A scene whose store write still runs is not evicted: let a's write end (on a busy
+    // disk its fsync can outlast b's build).
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
     assert_eq!(
         call(&app, "POST", "/v1/plan", Some(&plan(&b))).await.body["cache"],
         "built"
     );
-    assert_eq!(state.cache().ready_count(), 1, "a was evicted");
-    assert!(state.cache().bytes() <= 3_500_000);
+    assert_eq!(state.scenes().ready_count(), 1, "a was evicted");
+    assert!(state.scenes().bytes() <= 3_500_000);
     let text = call(&app, "GET", "/metrics", None).await.body;
     assert!(
         text.as_str()
@@ -107,7 +110,7 @@ async fn the_least_recently_used_scene_is_evicted_under_a_small_budget() {
         call(&app, "POST", "/v1/plan", Some(&plan(&b))).await.body["cache"],
         "hit"
     );
-    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
     let r = call(&app, "POST", "/v1/plan", Some(&plan(&a))).await;
     assert_eq!(r.body["cache"], "loaded");
     check_path(&a, &r.body["path"]);
@@ -122,7 +125,7 @@ async fn a_restart_serves_known_scenes_from_the_store() {
         let (app, state) = service(config(Some(dir.path())));
         let r = plan_paper_query(&app, &scene).await;
         assert_eq!(r.body["cache"], "built");
-        assert!(state.cache().flush(Duration::from_secs(30)).await);
+        assert!(state.scenes().flush(Duration::from_secs(30)).await);
         r.body["scene_id"].as_str().unwrap().to_owned()
     };
     // A new service over the same directory.
@@ -149,7 +152,7 @@ async fn corrupt_or_foreign_store_files_are_rebuilt() {
         let (app, state) = service(config(Some(dir.path())));
         let a = call(&app, "POST", "/v1/plan", Some(&plan(&scene))).await;
         let b = call(&app, "POST", "/v1/plan", Some(&plan(&other))).await;
-        assert!(state.cache().flush(Duration::from_secs(30)).await);
+        assert!(state.scenes().flush(Duration::from_secs(30)).await);
         (
             a.body["scene_id"].as_str().unwrap().to_owned(),
             b.body["scene_id"].as_str().unwrap().to_owned(),
@@ -177,7 +180,7 @@ async fn corrupt_or_foreign_store_files_are_rebuilt() {
         r.body["cache"], "built",
         "the foreign file was skipped and rebuilt"
     );
-    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
     assert_eq!(state.builds_completed(), 2);
     // The rebuild overwrote the bad files: a third service loads both.
     let (app, state) = service(config(Some(dir.path())));
@@ -225,7 +228,7 @@ async fn a_scene_deleted_during_its_store_write_stays_deleted() {
         .unwrap()
         .to_owned();
     let deadline = std::time::Instant::now() + Duration::from_secs(120);
-    while state.cache().store_writes() == 0 {
+    while state.scenes().store_writes() == 0 {
         assert!(std::time::Instant::now() < deadline, "no store write seen");
         tokio::time::sleep(Duration::from_micros(200)).await;
     }
@@ -238,7 +241,7 @@ async fn a_scene_deleted_during_its_store_write_stays_deleted() {
         "goal": {"joints": [1.57, 1.02, -1.82, -1.82, 0.0]}});
     let mut polls = 0;
     loop {
-        let writing = state.cache().store_writes() > 0;
+        let writing = state.scenes().store_writes() > 0;
         let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
         assert_eq!(r.status, 404, "deleted, yet {:?}", r.body);
         let r = call(&app, "POST", "/v1/plan", Some(&plan)).await;
@@ -248,7 +251,7 @@ async fn a_scene_deleted_during_its_store_write_stays_deleted() {
             break;
         }
     }
-    assert!(state.cache().flush(Duration::from_secs(60)).await);
+    assert!(state.scenes().flush(Duration::from_secs(60)).await);
     let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
     assert_eq!(r.status, 404, "deleted, yet {:?}", r.body);
     let left: Vec<_> = std::fs::read_dir(dir.path())
@@ -259,4 +262,67 @@ async fn a_scene_deleted_during_its_store_write_stays_deleted() {
     let (app, _) = service(config(Some(dir.path())));
     let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
     assert_eq!(r.status, 404);
+}
+
+/// Regression (issue: plan by id on a failed scene): a plan naming a scene whose build
+/// failed answered `404 unknown_scene`, while `GET` said `failed`; it answers the
+/// failure, `422 scene_failed` with its reason.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_plan_by_id_on_a_failed_scene_answers_the_failure() {
+    let (app, state) = service(config(None));
+    let scene = json!({"robot": "pi-5dof",
+        "obstacles": [{"type": "halfspace", "normal": [0, 0, 1], "offset": 5}],
+        "roadmap": {"samples": 8}});
+    let id = call(&app, "POST", "/v1/scenes", Some(&scene)).await.body["scene_id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
+    let status = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
+    assert_eq!(status.body["status"], "failed");
+    let by_id = json!({"scene_id": id, "start": paper_start(), "goal": paper_goal()});
+    let r = call(&app, "POST", "/v1/plan", Some(&by_id)).await;
+    assert_eq!(r.status, 422, "{:?}", r.body);
+    assert_eq!(r.code(), "scene_failed");
+    assert_eq!(
+        r.body["detail"], status.body["error"]["detail"],
+        "the same reason as GET"
+    );
+}
+
+/// Regression (issue: a leftover `.roadmap` without its `.scene.json`): a crash between
+/// the store's two renames (or a failed scene-file write) left a roadmap file alone, and
+/// every inline plan of that scene answered `404` ("deleted while it was being
+/// prepared") forever. A store entry is whole or it is a miss: the scene is rebuilt and
+/// its entry completed.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_roadmap_left_without_its_scene_file_is_a_miss_and_rebuilt() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = paper(SMALL);
+    let id = {
+        let (app, state) = service(config(Some(dir.path())));
+        let r = plan_paper_query(&app, &scene).await;
+        assert_eq!(r.body["cache"], "built");
+        assert!(state.scenes().flush(Duration::from_secs(30)).await);
+        r.body["scene_id"].as_str().unwrap().to_owned()
+    };
+    let scene_file = dir.path().join(format!("{id}.scene.json"));
+    std::fs::remove_file(&scene_file).unwrap();
+    assert!(dir.path().join(format!("{id}.roadmap")).exists());
+    let (app, state) = service(config(Some(dir.path())));
+    let by_id = json!({"scene_id": id, "start": paper_start(), "goal": paper_goal()});
+    assert_eq!(
+        call(&app, "POST", "/v1/plan", Some(&by_id)).await.status,
+        404
+    );
+    let r = plan_paper_query(&app, &scene).await;
+    assert_eq!(r.status, 200, "{:?}", r.body);
+    assert_eq!(r.body["cache"], "built");
+    check_path(&scene, &r.body["path"]);
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
+    assert!(scene_file.exists(), "the rebuild completed the entry");
+    assert_eq!(
+        call(&app, "POST", "/v1/plan", Some(&by_id)).await.status,
+        200
+    );
 }

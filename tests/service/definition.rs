@@ -66,7 +66,7 @@ async fn get_carries_the_definition_and_posting_it_names_the_same_scene() {
         assert!(["building", "ready"].contains(&first.body["status"].as_str().unwrap()));
         assert_eq!(definition(&first.body), canonical(&scene), "{}", first.body);
 
-        assert!(state.cache().flush(Duration::from_secs(60)).await);
+        assert!(state.scenes().flush(Duration::from_secs(60)).await);
         let ready = call(&app, "GET", &uri, None).await;
         assert_eq!(ready.body["status"], "ready", "{:?}", ready.body);
         assert!(ready.body["stats"]["nodes"].as_u64().unwrap() > 0);
@@ -94,7 +94,7 @@ async fn a_failed_scene_keeps_its_definition() {
         "roadmap": {"samples": 8}});
     let created = call(&app, "POST", "/v1/scenes", Some(&scene)).await;
     let id = created.body["scene_id"].as_str().unwrap().to_owned();
-    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
     let failed = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
     assert_eq!(failed.status, 200);
     assert_eq!(failed.body["status"], "failed", "{:?}", failed.body);
@@ -104,7 +104,7 @@ async fn a_failed_scene_keeps_its_definition() {
     let again = call(&app, "POST", "/v1/scenes", Some(&failed.body["scene"])).await;
     assert_eq!(again.status, 202, "{:?}", again.body);
     assert_eq!(again.body["scene_id"], id.as_str());
-    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -115,7 +115,7 @@ async fn after_a_restart_the_definition_comes_from_the_store() {
         let (app, state) = service(config(Some(dir.path())));
         let r = call(&app, "POST", "/v1/scenes", Some(&scene)).await;
         assert_eq!(r.status, 202, "{:?}", r.body);
-        assert!(state.cache().flush(Duration::from_secs(30)).await);
+        assert!(state.scenes().flush(Duration::from_secs(30)).await);
         r.body["scene_id"].as_str().unwrap().to_owned()
     };
     // A new service over the same directory: nothing in memory.

@@ -192,8 +192,8 @@ async fn tables_over_the_cache_budget_are_refused_before_any_work() {
     let r = call(&app, "POST", "/v1/scenes", Some(&paper(1000))).await;
     is_problem(&r, 422, "limit_exceeded");
     assert_eq!(r.field(), "roadmap.samples");
-    assert_eq!(state.cache().builds_running(), 0);
-    assert_eq!(state.cache().ready_count(), 0);
+    assert_eq!(state.scenes().builds_running(), 0);
+    assert_eq!(state.scenes().ready_count(), 0);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -337,7 +337,7 @@ async fn build_timeout_and_overload_are_503_with_retry_after() {
     is_problem(&r, 503, "overloaded");
     assert!(r.headers.contains_key("retry-after"));
     // The first build went on; it finishes and serves.
-    assert!(state.cache().flush(Duration::from_secs(60)).await);
+    assert!(state.scenes().flush(Duration::from_secs(60)).await);
     let body = json!({"scene": paper(600), "start": paper_start(), "goal": paper_goal()});
     let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
     assert_eq!(r.status, 200);

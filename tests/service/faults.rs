@@ -381,15 +381,15 @@ async fn a_panic_inside_a_build_fails_that_build_with_500_and_nothing_else() {
         .as_str()
         .unwrap()
         .to_owned();
-    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
     let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
     assert_eq!(
         r.status, 404,
         "a panicked build leaves no trace: {:?}",
         r.body
     );
-    assert_eq!(state.cache().builds_pending(), 0);
-    assert_eq!(state.cache().builds_running(), 0);
+    assert_eq!(state.scenes().builds_pending(), 0);
+    assert_eq!(state.scenes().builds_running(), 0);
     let scene = paper(SMALL);
     let r = plan_paper_query(&app, &scene).await;
     assert_eq!(r.status, 200);

@@ -63,6 +63,7 @@ fn fuzz_config(dir: &std::path::Path) -> Config {
             wait_ms: 50,
             timeout_ms: 20,
             export_points: 100,
+            build_ms: 10_000,
         },
         build_concurrency: 1,
         build_queue: 2,
@@ -702,8 +703,8 @@ impl Fuzz {
         rt.block_on(async {
             let r = call(&app, "POST", "/v1/scenes", Some(&fuzz_scene())).await;
             assert!(r.status == 200 || r.status == 202, "{:?}", r.body);
-            assert!(state.cache().flush(Duration::from_secs(60)).await);
-            assert_eq!(state.cache().ready_count(), 1);
+            assert!(state.scenes().flush(Duration::from_secs(60)).await);
+            assert_eq!(state.scenes().ready_count(), 1);
         });
         Self { rt, app, _dir: dir }
     }
@@ -876,7 +877,7 @@ async fn fuzz_giant_bodies_and_arrays_are_refused_by_size_or_limit() {
             r.body
         );
     }
-    state.cache().cancel_builds();
+    state.scenes().cancel_builds();
 }
 
 #[tokio::test]

@@ -61,7 +61,7 @@ async fn shutdown_finishes_the_request_in_flight() {
     let client = tokio::spawn(async move { http(addr, "POST", "/v1/plan", Some(&body)).await });
     // Shut down once the build is under way.
     let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
-    while state.cache().builds_running() == 0 {
+    while state.scenes().builds_running() == 0 {
         assert!(
             tokio::time::Instant::now() < deadline,
             "the build never started"

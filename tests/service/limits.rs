@@ -91,7 +91,7 @@ async fn limits_are_refused_before_any_work() {
         }
     }
     // No work was started: no build, no cache entry, no miss even.
-    assert_eq!(state.cache().builds_pending(), 0);
+    assert_eq!(state.scenes().builds_pending(), 0);
     assert_eq!(state.builds_completed(), 0);
     assert_eq!(metric(&app, "armplan_scene_cache_total").await, 0.0);
 }
@@ -118,8 +118,8 @@ async fn builds_are_bounded_and_overload_is_503_at_once() {
             }
             s => panic!("status {s}: {:?}", r.body),
         }
-        assert!(state.cache().builds_running() <= 1);
-        assert!(state.cache().builds_pending() <= 3);
+        assert!(state.scenes().builds_running() <= 1);
+        assert!(state.scenes().builds_pending() <= 3);
     }
     assert_eq!((accepted, refused), (3, 5));
     // A plan on a new scene is refused the same way, without waiting.
@@ -137,10 +137,10 @@ async fn builds_are_bounded_and_overload_is_503_at_once() {
             .to_owned();
         call(&app, "DELETE", &format!("/v1/scenes/{id}"), None).await;
     }
-    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
     let r = call(&app, "POST", "/v1/scenes", Some(&paper(SMALL))).await;
     assert_eq!(r.status, 202);
-    assert!(state.cache().flush(Duration::from_secs(30)).await);
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
 }
 
 /// Walls in the planes `x = 0` and `y = 0` (leaving room for the base link only): no
@@ -206,7 +206,7 @@ async fn a_full_plan_pool_answers_503_at_once() {
         .as_str()
         .unwrap()
         .to_owned();
-    assert!(state.cache().flush(Duration::from_secs(60)).await);
+    assert!(state.scenes().flush(Duration::from_secs(60)).await);
     let queries = hard_queries(&app, &id, 256).await;
     let batch = json!({"scene_id": id, "queries": queries, "options": {"timeout_ms": 10000}});
     // Two slow batches fill the slot and the queue.
@@ -262,7 +262,7 @@ async fn a_dropped_request_stops_its_work() {
         .as_str()
         .unwrap()
         .to_owned();
-    assert!(state.cache().flush(Duration::from_secs(60)).await);
+    assert!(state.scenes().flush(Duration::from_secs(60)).await);
     let queries = hard_queries(&app, &id, N).await;
     // What one of the queries costs, undisturbed: the local planner's whole budget.
     let options = json!({"timeout_ms": 10000});

@@ -3,6 +3,7 @@
 
 mod common;
 
+mod builds;
 mod cache;
 mod contract;
 mod definition;

@@ -112,7 +112,7 @@ async fn scenes_plan_batch_export_and_delete() {
 
     assert!(
         state
-            .cache()
+            .scenes()
             .flush(std::time::Duration::from_secs(30))
             .await
     );
