@@ -53,6 +53,40 @@ tags:
 
 paths:
   /v1/scenes:
+    get:
+      tags: [scenes]
+      operationId: listScenes
+      summary: List the scenes this service knows, a page at a time.
+      description: |
+        Every scene in memory (ready, building or failed) or in the store (ready), ordered
+        by `scene_id`, with the bytes it takes in memory and in the store and when it was
+        last used. Pages follow one another: pass the `next_after` of one page as `after`
+        to get the next; the last page has no `next_after`.
+      parameters:
+        - name: limit
+          in: query
+          required: false
+          description: The most scenes to return.
+          schema: {type: integer, minimum: 1, maximum: 1000, default: 100}
+        - name: after
+          in: query
+          required: false
+          description: Return only scenes whose `scene_id` sorts after this one.
+          schema: {type: string, maxLength: 64}
+      responses:
+        '200':
+          description: A page of scenes.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SceneList'}
+              example:
+                scenes:
+                - {scene_id: 5c0d1e2f9f1c2e7a4b3d5e6f8a0b1c2d, status: ready, memory_bytes: 90046120, store_bytes: 96371502, last_used_ms: 1797600000000}
+                - {scene_id: 7a4b3d5e6f8a0b1c5c0d1e2f9f1c2e7a, status: building, memory_bytes: 0, store_bytes: 0}
+                next_after: 7a4b3d5e6f8a0b1c5c0d1e2f9f1c2e7a
+        '422': {$ref: '#/components/responses/ValidationFailed'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+        '500': {$ref: '#/components/responses/Internal'}
     post:
       tags: [scenes]
       operationId: createScene
@@ -1170,6 +1204,41 @@ components:
       type: string
       enum: [auto, floyd_warshall, dijkstra]
       default: auto
+    SceneList:
+      description: A page of `GET /v1/scenes`, ordered by `scene_id`.
+      type: object
+      required: [scenes]
+      properties:
+        scenes:
+          type: array
+          items: {$ref: '#/components/schemas/SceneListing'}
+        next_after:
+          description: The `after` of the next page; absent on the last page.
+          type: string
+      additionalProperties: false
+    SceneListing:
+      description: One known scene.
+      type: object
+      required: [scene_id, status, memory_bytes, store_bytes]
+      properties:
+        scene_id: {$ref: '#/components/schemas/SceneId'}
+        status: {$ref: '#/components/schemas/BuildState'}
+        memory_bytes:
+          description: Bytes its prepared roadmap takes in memory (0 when not in memory).
+          type: integer
+          minimum: 0
+        store_bytes:
+          description: Bytes of its files in the store (0 when not stored).
+          type: integer
+          minimum: 0
+        last_used_ms:
+          description: |
+            When it was last used (prepared, planned on, read from the store; for a failed
+            scene, when it failed), in milliseconds since the Unix epoch; absent while it
+            builds.
+          type: integer
+          minimum: 0
+      additionalProperties: false
     SceneStatus:
       description: |
         A scene's build status; `stats` when `ready`, `error` when `failed`; `scene`, its

@@ -7,7 +7,7 @@
 //! in plan requests, `""` when the scene is the body).
 
 mod status;
-pub use status::scene_status;
+pub use status::{scene_list, scene_status};
 
 use std::sync::Arc;
 use std::time::Duration;

@@ -76,6 +76,19 @@ struct Index {
 struct Entry {
     bytes: u64,
     last_used: u64,
+    used_unix_ms: u64,
+}
+
+/// One scene of [`Store::list`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Listed {
+    /// Its id.
+    pub id: String,
+    /// Bytes of its files.
+    pub bytes: u64,
+    /// Its last use by the store (or its files' modification time), ms since the Unix
+    /// epoch.
+    pub used_unix_ms: u64,
 }
 
 impl Index {
@@ -83,14 +96,16 @@ impl Index {
         self.tick += 1;
         if let Some(e) = self.scenes.get_mut(id) {
             e.last_used = self.tick;
+            e.used_unix_ms = unix_ms();
         }
     }
 
-    fn insert(&mut self, id: &str, bytes: u64) {
+    fn insert(&mut self, id: &str, bytes: u64, used_unix_ms: u64) {
         self.tick += 1;
         let new = Entry {
             bytes,
             last_used: self.tick,
+            used_unix_ms,
         };
         if let Some(old) = self.scenes.insert(id.to_owned(), new) {
             self.bytes -= old.bytes;
@@ -153,6 +168,22 @@ impl Store {
 
     fn publish_size(&self, index: &Index) {
         self.metrics.store_size(index.bytes, index.scenes.len());
+    }
+
+    /// Every stored scene, by id.
+    pub fn list(&self) -> Vec<Listed> {
+        let mut all: Vec<Listed> = self
+            .index()
+            .scenes
+            .iter()
+            .map(|(id, e)| Listed {
+                id: id.clone(),
+                bytes: e.bytes,
+                used_unix_ms: e.used_unix_ms,
+            })
+            .collect();
+        all.sort_by(|a, b| a.id.cmp(&b.id));
+        all
     }
 
     /// Bytes of the store's files, as indexed.
@@ -312,7 +343,7 @@ impl Store {
                     .map(|m| m.len())
                     .sum();
                 let mut index = self.index();
-                index.insert(&id, bytes);
+                index.insert(&id, bytes, unix_ms());
                 self.publish_size(&index);
             }
             Err(_) => self.metrics.store_error(),
@@ -355,6 +386,12 @@ impl Store {
     }
 }
 
+/// Milliseconds since the Unix epoch, now.
+fn unix_ms() -> u64 {
+    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH);
+    now.map_or(0, |d| d.as_millis() as u64)
+}
+
 /// The index of the store files in `dir`: each scene's `.roadmap` and `.scene.json` bytes
 /// together, ordered by their latest modification time (a roadmap left without its scene
 /// file is indexed too, so its bytes count and it can be evicted).
@@ -383,8 +420,11 @@ fn index_directory(dir: &Path) -> Index {
     let mut by_age: Vec<_> = found.into_iter().collect();
     by_age.sort_by_key(|(id, (_, modified))| (*modified, id.clone()));
     let mut index = Index::default();
-    for (id, (bytes, _)) in by_age {
-        index.insert(&id, bytes);
+    for (id, (bytes, modified)) in by_age {
+        let ms = modified
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_millis() as u64);
+        index.insert(&id, bytes, ms);
     }
     index
 }

@@ -50,8 +50,8 @@ pub use plan::{
 pub use problem::{PROBLEM_CONTENT_TYPE, Problem, ProblemCode};
 pub use scene::{
     BuildState, BuildTiming, Convention, DhJoint, DhRobot, Engine, LinkRadius, Obstacle, PI_5DOF,
-    RoadmapExport, RoadmapNode, RoadmapParams, RoadmapTotals, Robot, Scene, SceneStats,
-    SceneStatus,
+    RoadmapExport, RoadmapNode, RoadmapParams, RoadmapTotals, Robot, Scene, SceneList,
+    SceneListing, SceneStats, SceneStatus,
 };
 pub use status::{Health, HealthStatus, Readiness, ReadyStatus};
 

@@ -301,6 +301,35 @@ pub enum Engine {
     Dijkstra,
 }
 
+/// The scenes this service knows, in memory or in its store: the answer of
+/// `GET /v1/scenes?limit=N&after=ID`, ordered by `scene_id`. Pages follow one another by
+/// `after` (the `next_after` of the previous page).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct SceneList {
+    /// At most `limit` scenes, by `scene_id`.
+    pub scenes: Vec<SceneListing>,
+    /// The `after` of the next page; absent on the last page.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub next_after: Option<String>,
+}
+
+/// One scene of a [`SceneList`].
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct SceneListing {
+    /// The scene's id.
+    pub scene_id: String,
+    /// Where its build stands (`ready`: in memory or in the store).
+    pub status: BuildState,
+    /// Bytes its prepared roadmap takes in memory (0 when not in memory).
+    pub memory_bytes: u64,
+    /// Bytes of its files in the store (0 when not stored).
+    pub store_bytes: u64,
+    /// When it was last used (prepared, planned on, read from the store), in
+    /// milliseconds since the Unix epoch; absent while it builds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub last_used_ms: Option<u64>,
+}
+
 /// The state of a scene and, once it is ready, its statistics: the answer of
 /// `POST /v1/scenes` (`202` while building, `200` otherwise) and `GET /v1/scenes/{id}`
 /// (which also carries the scene's definition, `scene`).

@@ -23,6 +23,7 @@ use crate::error::Error;
 
 /// Every route: `(method, path pattern)`.
 pub const ROUTES: &[(&str, &str)] = &[
+    ("GET", "/v1/scenes"),
     ("POST", "/v1/scenes"),
     ("GET", "/v1/scenes/{scene_id}"),
     ("DELETE", "/v1/scenes/{scene_id}"),
@@ -42,7 +43,7 @@ pub const ROUTES: &[(&str, &str)] = &[
 pub fn router(state: AppState) -> Router {
     let body_limit = state.config().limits.body_bytes;
     Router::new()
-        .route("/v1/scenes", post(scenes::create))
+        .route("/v1/scenes", post(scenes::create).get(scenes::list))
         .route(
             "/v1/scenes/{scene_id}",
             get(scenes::status).delete(scenes::delete),

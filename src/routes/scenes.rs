@@ -1,9 +1,10 @@
-//! `/v1/scenes`: prepare (`POST`), inspect (`GET`), evict (`DELETE`) and export
+//! `/v1/scenes`: list (`GET /v1/scenes`), prepare (`POST`), inspect (`GET`), evict
+//! (`DELETE`) and export
 //! (`GET .../roadmap`) roadmaps.
 
 use std::time::Duration;
 
-use armplan_api::{ProblemCode, Scene, SceneStatus};
+use armplan_api::{ProblemCode, Scene, SceneList, SceneStatus};
 use axum::extract::rejection::{PathRejection, QueryRejection};
 use axum::extract::{Path, Query, State};
 use axum::http::{HeaderValue, StatusCode, header};
@@ -82,6 +83,43 @@ pub(super) async fn delete(
     } else {
         Err(Error::unknown_scene(&id))
     }
+}
+
+/// Default `limit` of a scene listing.
+const DEFAULT_LIST_LIMIT: usize = 100;
+/// Largest `limit` of a scene listing.
+const MAX_LIST_LIMIT: usize = 1000;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ListQuery {
+    limit: Option<usize>,
+    after: Option<String>,
+}
+
+/// `GET /v1/scenes?limit=N&after=ID`: the scenes known in memory or in the store, by id,
+/// a page at a time.
+pub(super) async fn list(
+    State(state): State<AppState>,
+    query: std::result::Result<Query<ListQuery>, QueryRejection>,
+) -> Result<Json<SceneList>> {
+    let Query(q) = query.map_err(|e| Error::client(ProblemCode::InvalidRequest, e.body_text()))?;
+    let limit = q.limit.unwrap_or(DEFAULT_LIST_LIMIT);
+    if limit == 0 {
+        return Err(Error::field(
+            ProblemCode::InvalidParams,
+            "limit",
+            "limit must be at least 1",
+        ));
+    }
+    convert::within("limit", limit, MAX_LIST_LIMIT, "scenes")?;
+    let scenes = state.scenes().clone();
+    // Reads the store's index and sorts every known scene: off the runtime.
+    let (page, more) = state
+        .plans()
+        .run(move || scenes.list(q.after.as_deref(), limit))
+        .await?;
+    Ok(Json(convert::scene_list(page, more)))
 }
 
 #[derive(Deserialize)]

@@ -68,7 +68,7 @@ use armplan_core::termination::Termination;
 
 pub use error::ScenesError;
 pub use pool::{BUILD_NICENESS, BuildLimits};
-pub use registry::{Listed, ListedState, MAX_FAILED, MAX_FAILED_DEFINITION_BYTES};
+pub use registry::{ListedState, MAX_FAILED, MAX_FAILED_DEFINITION_BYTES};
 
 use crate::config::Limits;
 use crate::convert::{self, SceneInput};
@@ -92,6 +92,21 @@ pub enum Lookup {
     Building,
     /// The last build failed ([`ScenesError::Failed`]).
     Failed(ScenesError),
+}
+
+/// One scene of [`Scenes::list`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Summary {
+    /// Its id.
+    pub id: String,
+    /// Its state (a scene only in the store is ready).
+    pub state: ListedState,
+    /// Bytes in memory.
+    pub memory_bytes: u64,
+    /// Bytes in the store.
+    pub store_bytes: u64,
+    /// Its last use (or failure), ms since the Unix epoch; `None` while it builds.
+    pub used_unix_ms: Option<u64>,
 }
 
 /// The prepared scenes (see the module documentation).
@@ -482,9 +497,51 @@ impl Scenes {
             .map(|(input, stats)| (Lookup::Ready(stats), input.canonical)))
     }
 
-    /// Every scene in memory, most recently used first.
-    pub fn list(&self) -> Vec<Listed> {
-        self.read().list()
+    /// At most `limit` of the scenes known in memory or in the store, by id, starting
+    /// after `after`; and whether more follow. A scene in memory reports its state there
+    /// (and its store bytes, if stored); one only in the store is ready. `O(n log n)` for
+    /// `n` known scenes.
+    pub fn list(&self, after: Option<&str>, limit: usize) -> (Vec<Summary>, bool) {
+        let mut all: std::collections::BTreeMap<String, Summary> = self
+            .store
+            .as_ref()
+            .map(|s| s.list())
+            .unwrap_or_default()
+            .into_iter()
+            .map(|l| {
+                let summary = Summary {
+                    id: l.id.clone(),
+                    state: ListedState::Ready,
+                    memory_bytes: 0,
+                    store_bytes: l.bytes,
+                    used_unix_ms: Some(l.used_unix_ms),
+                };
+                (l.id, summary)
+            })
+            .collect();
+        for l in self.read().list() {
+            let e = all.entry(l.id.clone()).or_insert(Summary {
+                id: l.id,
+                state: l.state,
+                memory_bytes: 0,
+                store_bytes: 0,
+                used_unix_ms: None,
+            });
+            e.state = l.state;
+            e.memory_bytes = l.bytes;
+            e.used_unix_ms = match (e.used_unix_ms, l.used_unix_ms) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                (a, b) => b.or(a).filter(|_| l.state != ListedState::Building),
+            };
+        }
+        let mut page: Vec<Summary> = all
+            .into_values()
+            .filter(|s| after.is_none_or(|a| s.id.as_str() > a))
+            .take(limit.saturating_add(1))
+            .collect();
+        let more = page.len() > limit;
+        page.truncate(limit);
+        (page, more)
     }
 
     /// Evicts `id` from memory (cancelling a build in progress) and deletes it from the

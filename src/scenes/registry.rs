@@ -37,6 +37,8 @@ pub struct Ready<P> {
     /// Bytes it counts against the budget.
     pub bytes: u64,
     last_used: AtomicU64,
+    /// Wall-clock time of the last use (ms since the Unix epoch), for listings.
+    used_unix_ms: AtomicU64,
 }
 
 /// What the registry knows of one scene.
@@ -60,6 +62,8 @@ pub enum Entry<P, F> {
         scene: Arc<wire::Scene>,
         /// Its estimated size ([`definition_bytes`]).
         bytes: u64,
+        /// Wall-clock time of the failure (ms since the Unix epoch), for listings.
+        at_unix_ms: u64,
     },
 }
 
@@ -74,6 +78,9 @@ pub struct Listed {
     pub bytes: u64,
     /// Its use counter value at the last use (larger is more recent).
     pub last_used: u64,
+    /// Wall-clock time of the last use (or of the failure), ms since the Unix epoch;
+    /// `None` while it builds.
+    pub used_unix_ms: Option<u64>,
 }
 
 /// The state of a [`Listed`] scene.
@@ -124,6 +131,7 @@ impl<P, F> Registry<P, F> {
 
     fn touch(&self, r: &Ready<P>) -> Arc<P> {
         r.last_used.store(self.next_tick(), Ordering::Relaxed);
+        r.used_unix_ms.store(unix_ms(), Ordering::Relaxed);
         r.prepared.clone()
     }
 
@@ -164,6 +172,7 @@ impl<P, F> Registry<P, F> {
             loaded,
             bytes,
             last_used: AtomicU64::new(self.next_tick()),
+            used_unix_ms: AtomicU64::new(unix_ms()),
         });
         if let Some(old) = self.entries.insert(id.to_owned(), Entry::Ready(ready)) {
             self.account_removed(&old);
@@ -201,6 +210,7 @@ impl<P, F> Registry<P, F> {
             at,
             scene,
             bytes,
+            at_unix_ms: unix_ms(),
         };
         if let Some(old) = self.entries.insert(id.to_owned(), failed) {
             self.account_removed(&old);
@@ -272,18 +282,21 @@ impl<P, F> Registry<P, F> {
                     state: ListedState::Ready,
                     bytes: r.bytes,
                     last_used: r.last_used.load(Ordering::Relaxed),
+                    used_unix_ms: Some(r.used_unix_ms.load(Ordering::Relaxed)),
                 },
                 Entry::Building { .. } => Listed {
                     id: id.clone(),
                     state: ListedState::Building,
                     bytes: 0,
                     last_used: 0,
+                    used_unix_ms: None,
                 },
-                Entry::Failed { .. } => Listed {
+                Entry::Failed { at_unix_ms, .. } => Listed {
                     id: id.clone(),
                     state: ListedState::Failed,
                     bytes: 0,
                     last_used: 0,
+                    used_unix_ms: Some(*at_unix_ms),
                 },
             })
             .collect();
@@ -300,6 +313,13 @@ impl<P, F> Registry<P, F> {
     pub fn ready_count(&self) -> usize {
         self.ready
     }
+}
+
+/// Milliseconds since the Unix epoch, now (0 if the clock is before it).
+pub fn unix_ms() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as u64)
 }
 
 /// Heap bytes a wire scene takes, roughly (its obstacles' points and triangles, its DH
@@ -374,8 +394,10 @@ mod tests {
         assert_eq!(evicted, vec![("b".to_owned(), 40)]);
         assert_eq!((r.bytes(), r.ready_count()), (80, 2));
         assert!(r.hit("b").is_none());
-        let ids: Vec<_> = r.list().into_iter().map(|l| l.id).collect();
+        let listed = r.list();
+        let ids: Vec<_> = listed.iter().map(|l| l.id.as_str()).collect();
         assert_eq!(ids, ["c", "a"], "most recently used first");
+        assert!(listed.iter().all(|l| l.used_unix_ms.is_some_and(|t| t > 0)));
     }
 
     #[test]

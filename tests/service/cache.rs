@@ -326,3 +326,89 @@ async fn a_roadmap_left_without_its_scene_file_is_a_miss_and_rebuilt() {
         200
     );
 }
+
+/// `GET /v1/scenes` lists what memory and the store know, by id, a page at a time (a
+/// lost id is not lost).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_scene_list_pages_through_memory_and_the_store() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut stored = Vec::new();
+    {
+        let (app, state) = service(config(Some(dir.path())));
+        for samples in [SMALL, SMALL + 1] {
+            let r = plan_paper_query(&app, &paper(samples)).await;
+            stored.push(r.body["scene_id"].as_str().unwrap().to_owned());
+        }
+        assert!(state.scenes().flush(Duration::from_secs(30)).await);
+    }
+    // A restart: those two are only in the store; a third fails in memory.
+    let (app, state) = service(config(Some(dir.path())));
+    let failing = json!({"robot": "pi-5dof",
+        "obstacles": [{"type": "halfspace", "normal": [0, 0, 1], "offset": 5}],
+        "roadmap": {"samples": 8}});
+    let failed = call(&app, "POST", "/v1/scenes", Some(&failing)).await.body["scene_id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
+    let mut all = stored.clone();
+    all.push(failed.clone());
+    all.sort();
+    let first = call(&app, "GET", "/v1/scenes?limit=2", None).await;
+    assert_eq!(first.status, 200, "{:?}", first.body);
+    let page: Vec<_> = first.body["scenes"].as_array().unwrap().clone();
+    assert_eq!(page.len(), 2);
+    assert_eq!(first.body["next_after"], all[1]);
+    let second = call(&app, "GET", &format!("/v1/scenes?after={}", all[1]), None).await;
+    assert_eq!(second.status, 200);
+    assert!(second.body.get("next_after").is_none(), "the last page");
+    let listed: Vec<_> = page
+        .iter()
+        .chain(second.body["scenes"].as_array().unwrap())
+        .cloned()
+        .collect();
+    let ids: Vec<_> = listed
+        .iter()
+        .map(|s| s["scene_id"].as_str().unwrap())
+        .collect();
+    assert_eq!(ids, all);
+    for s in &listed {
+        if s["scene_id"] == failed.as_str() {
+            assert_eq!(s["status"], "failed");
+            assert_eq!(s["store_bytes"], 0);
+        } else {
+            assert_eq!(s["status"], "ready");
+            assert_eq!(s["memory_bytes"], 0, "not loaded since the restart");
+            assert!(s["store_bytes"].as_u64().unwrap() > 100_000, "{s}");
+        }
+        assert!(s["last_used_ms"].as_u64().unwrap() > 1_700_000_000_000);
+    }
+    // Planning on one loads it: it is in memory too now.
+    let by_id = json!({"scene_id": stored[0], "start": paper_start(), "goal": paper_goal()});
+    assert_eq!(
+        call(&app, "POST", "/v1/plan", Some(&by_id)).await.status,
+        200
+    );
+    let r = call(&app, "GET", "/v1/scenes", None).await;
+    let loaded = r.body["scenes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["scene_id"] == stored[0].as_str())
+        .unwrap()
+        .clone();
+    assert!(loaded["memory_bytes"].as_u64().unwrap() > 0, "{loaded}");
+    for (query, code) in [
+        ("limit=0", "invalid_params"),
+        ("limit=1001", "limit_exceeded"),
+        ("colour=red", "invalid_request"),
+    ] {
+        let r = call(&app, "GET", &format!("/v1/scenes?{query}"), None).await;
+        assert_eq!(
+            (r.status.as_u16(), r.code()),
+            (422, code),
+            "{query}: {:?}",
+            r.body
+        );
+    }
+}
