@@ -12,7 +12,17 @@ info:
     roadmap parameters) is prepared once: Monte-Carlo joint samples, a 3D Delaunay roadmap
     over their end-effector points with IK continuation on sheets, and all-pairs shortest-path
     tables. Queries are then answered from the tables and post-processed (path point
-    optimisation, refining, shortcutting, whole-path re-verification).
+    optimisation, refining, shortcutting, whole-path re-verification). The method, after
+    Pi et al., "Research on robot manipulator path planning based on Delaunay map", with
+    its corrections: `docs/design.md` in the repository.
+
+    **Verification.** Every motion of a returned path (the straight joint-space line
+    between two consecutive waypoints) is certified collision-free. With `optimize: true`
+    (the default) the whole post-processed path is re-verified before it is returned
+    (`timing_us.verify`). With `optimize: false` there is no whole-path pass (`verify` is
+    0): each motion was certified when it was made, the roadmap edges when the scene was
+    prepared and the endpoint connections, direct motion or local planner during the
+    query.
 
     **Units.** Lengths and positions are in the robot's unit: centimetres for the built-in
     `pi-5dof` arm, otherwise whatever unit its DH table is written in (e.g. metres); every
@@ -1316,7 +1326,9 @@ components:
         optimize:
           description: |
             `true`: path point optimisation, refining and shortcutting, then whole-path
-            re-verification; `false`: the roadmap path as read from the tables.
+            re-verification; `false`: the roadmap path as read from the tables, not
+            re-verified as a whole (its motions were certified when they were made: roadmap
+            edges when the scene was prepared, connections during the query).
           type: boolean
           default: true
         timeout_ms:

@@ -1,4 +1,4 @@
-// FK against the service's documented values (api/examples/response-fk.json) and DESIGN 1.2.
+// FK against the service's documented values (api/examples/response-fk.json) and docs/design.md ("Corrections to the paper", 1).
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
