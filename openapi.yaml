@@ -135,27 +135,29 @@ paths:
                 ready:
                   x-file: api/examples/response-scene-ready.json
                   value:
-                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
-                    status: ready
-                    stats:
-                      points: 2000
-                      nodes: 3874
-                      candidate_edges: 13412
-                      kept_edges: 10987
-                      self_motion_edges: 1702
-                      components: 2
-                      largest_component: 3861
-                      table_bytes: 90036504
-                      engine: dijkstra
-                      timing_ms: {sampling: 38.2, delaunay: 9.7, continuation: 61.4, edges: 142.9, tables: 301.5, total: 556.3}
-                failed:
-                  x-file: api/examples/response-scene-failed.json
-                  value:
-                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
-                    status: failed
-                    error: {type: 'urn:armplan:problem:scene_failed', title: Scene build failed, status: 422, detail: 'sampling
-                        drew 400000 configurations and found 0 collision-free ones: the obstacles cover the arm''s workspace',
-                      code: scene_failed}
+                    {
+                      "status": "ready",
+                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "stats": {
+                        "candidate_edges": 32107,
+                        "components": 3,
+                        "engine": "dijkstra",
+                        "kept_edges": 25383,
+                        "largest_component": 3996,
+                        "nodes": 3998,
+                        "points": 2000,
+                        "self_motion_edges": 1116,
+                        "table_bytes": 95904024,
+                        "timing_ms": {
+                          "continuation": 218.7691,
+                          "delaunay": 55.4213,
+                          "edges": 213.5102,
+                          "sampling": 10.2611,
+                          "tables": 6015.8255,
+                          "total": 6513.7896
+                        }
+                      }
+                    }
         '202':
           description: The build has started (or was running already).
           links:
@@ -179,7 +181,10 @@ paths:
                 building:
                   x-file: api/examples/response-scene-building.json
                   value:
-                    {scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f, status: building}
+                    {
+                      "status": "building",
+                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c"
+                    }
         '400': {$ref: '#/components/responses/MalformedJson'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
@@ -314,40 +319,55 @@ paths:
                   summary: Three points on two sheets (limit=3)
                   x-file: api/examples/response-roadmap.json
                   value:
-                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
-                    points:
-                    - [20.9481, 8.8567, 21.3138]
-                    - [22.0405, 12.0408, 18.8004]
-                    - [17.5983, 8.501, 25.1056]
-                    nodes:
-                    - point: 0
-                      sheet: 0
-                      joints: [0.4, 1.2, -0.5, -2.9, 0.0]
-                    - point: 0
-                      sheet: 1
-                      joints: [0.4, 0.6467, 0.5, -3.3467, 0.0]
-                    - point: 1
-                      sheet: 0
-                      joints: [0.5, 1.1, -0.6, -2.7, 0.0]
-                    - point: 1
-                      sheet: 1
-                      joints: [0.5, 0.4355, 0.6, -3.2355, 0.0]
-                    - point: 2
-                      sheet: 0
-                      joints: [0.45, 1.3, -0.3, -3.1, 0.0]
-                    - point: 2
-                      sheet: 1
-                      joints: [0.45, 0.9685, 0.3, -3.3685, 0.0]
-                    edges:
-                    - [0, 1]
-                    - [0, 2]
-                    - [0, 4]
-                    - [1, 3]
-                    - [2, 3]
-                    - [2, 4]
-                    - [4, 5]
-                    truncated: true
-                    totals: {points: 2000, nodes: 3874, edges: 12689}
+                    {
+                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "edges": [
+                        [0, 1]
+                      ],
+                      "nodes": [
+                        {
+                          "joints": [-0.6127, 0.7164, -0.2288, -3.0402, 0.0],
+                          "point": 0,
+                          "sheet": 0
+                        },
+                        {
+                          "joints": [-0.6127, 0.2525, 0.6067, -3.3343, 0.0],
+                          "point": 0,
+                          "sheet": 1
+                        },
+                        {
+                          "joints": [-0.1052, 0.7069, -1.9559, -3.267, 0.0],
+                          "point": 1,
+                          "sheet": 0
+                        },
+                        {
+                          "joints": [3.0364, 1.2765, 2.5362, -0.0821, 0.0],
+                          "point": 1,
+                          "sheet": 1
+                        },
+                        {
+                          "joints": [1.7607, 1.6941, -1.4692, -3.7592, 0.0],
+                          "point": 2,
+                          "sheet": 0
+                        },
+                        {
+                          "joints": [1.7607, 2.2, 2.7681, 0.3333, 0.0],
+                          "point": 2,
+                          "sheet": 1
+                        }
+                      ],
+                      "points": [
+                        [20.7603, -14.5934, 13.4529],
+                        [0.5661, -0.0598, 2.6976],
+                        [-1.2673, 6.592, 12.7296]
+                      ],
+                      "totals": {
+                        "edges": 25383,
+                        "nodes": 3998,
+                        "points": 2000
+                      },
+                      "truncated": true
+                    }
         '404': {$ref: '#/components/responses/UnknownScene'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -401,6 +421,45 @@ paths:
                     joints: [1.11, 1.23, -0.13, -4.07, 0.0]
                   goal:
                     position: [0, 20, 0]
+              noPath:
+                summary: No path, a fence through the arm's base between start and goal
+                x-file: api/examples/plan-no-path.json
+                value:
+                  {
+                    "scene": {
+                      "robot": "pi-5dof",
+                      "obstacles": [
+                        {
+                          "type": "box",
+                          "center": [31.0, 0.0, 0.0],
+                          "size": [59, 1, 160]
+                        },
+                        {
+                          "type": "box",
+                          "center": [-31.0, 0.0, 0.0],
+                          "size": [59, 1, 160]
+                        },
+                        {
+                          "type": "box",
+                          "center": [0.0, 0.0, 50.5],
+                          "size": [3, 1, 59]
+                        }
+                      ],
+                      "roadmap": {
+                        "samples": 300,
+                        "seed": 1
+                      }
+                    },
+                    "start": {
+                      "joints": [-1.11, 1.23, -0.13, -4.07, 0.0]
+                    },
+                    "goal": {
+                      "joints": [1.11, 1.23, -0.13, -4.07, 0.0]
+                    },
+                    "options": {
+                      "timeout_ms": 10000
+                    }
+                  }
       responses:
         '200':
           description: A path was found (`found`), or none was (`no_path`).
@@ -411,36 +470,83 @@ paths:
                 found:
                   x-file: api/examples/response-plan.json
                   value:
-                    status: found
-                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
-                    cache: hit
-                    method: roadmap
-                    path:
-                      waypoints:
-                      - joints: [1.11, 1.23, -0.13, -4.07, 0.0]
-                        position: [4.9655, 10.0022, 19.9949]
-                      - joints: [1.365, 1.34, -0.615, -3.635, 0.0]
-                        position: [2.9634, 14.1957, 17.5557]
-                      - joints: [1.62, 1.45, -1.1, -3.2, 0.0]
-                        position: [-0.8104, 16.4573, 13.8652]
-                      - joints: [1.595, 1.235, -1.46, -2.51, 0.0]
-                        position: [-0.4918, 20.316, 6.6288]
-                      - joints: [1.57, 1.02, -1.82, -1.82, 0.0]
-                        position: [0.0159, 19.9688, -0.0045]
-                      cartesian_length: 26.175
-                      joint_length: 3.0321
-                      max_joint_step: 0.69
-                    timing_us: {total: 412, connect: 96, table: 3, optimize: 141, refine: 22, shortcut: 87, verify: 54}
+                    {
+                      "status": "found",
+                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "cache": "hit",
+                      "method": "roadmap",
+                      "path": {
+                        "waypoints": [
+                          {
+                            "joints": [1.11, 1.23, -0.13, -4.07, 0.0],
+                            "position": [4.9655, 10.0022, 19.9949]
+                          },
+                          {
+                            "joints": [1.1843, 1.3691, -0.4172, -3.913, 0.0],
+                            "position": [4.3334, 10.6476, 19.4222]
+                          },
+                          {
+                            "joints": [1.2541, 1.4285, -0.5657, -3.8151, 0.0],
+                            "position": [3.7012, 11.293, 18.8495]
+                          },
+                          {
+                            "joints": [1.3795, 1.4806, -0.7579, -3.6572, 0.0],
+                            "position": [2.4369, 12.5838, 17.7042]
+                          },
+                          {
+                            "joints": [1.5768, 1.4505, -0.9539, -3.3955, 0.0],
+                            "position": [-0.0917, 15.1653, 15.4136]
+                          },
+                          {
+                            "joints": [1.5748, 1.544, -1.3934, -2.9798, 0.0],
+                            "position": [-0.0648, 16.3662, 11.5591]
+                          },
+                          {
+                            "joints": [1.573, 1.496, -1.6698, -2.5856, 0.0],
+                            "position": [-0.0379, 17.5671, 7.7045]
+                          },
+                          {
+                            "joints": [1.5714, 1.3164, -1.8149, -2.1912, 0.0],
+                            "position": [-0.011, 18.768, 3.85]
+                          },
+                          {
+                            "joints": [1.57, 1.02, -1.82, -1.82, 0.0],
+                            "position": [0.0159, 19.9688, -0.0045]
+                          }
+                        ],
+                        "cartesian_length": 24.8059,
+                        "joint_length": 3.258,
+                        "max_joint_step": 0.4395
+                      },
+                      "timing_us": {
+                        "connect": 25,
+                        "optimize": 116,
+                        "refine": 1,
+                        "shortcut": 278,
+                        "table": 54,
+                        "total": 575,
+                        "verify": 50
+                      }
+                    }
                 noPath:
                   x-file: api/examples/response-plan-no-path.json
                   value:
-                    status: no_path
-                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
-                    cache: loaded
-                    method: local
-                    timing_us: {total: 1830, connect: 1790, table: 4, optimize: 0, refine: 0, shortcut: 0, verify: 0}
-                    detail: start and goal are not connected by the roadmap, the direct motion or the local
-                      planner
+                    {
+                      "status": "no_path",
+                      "scene_id": "66333003244956de7798a0ace9633590",
+                      "cache": "built",
+                      "method": "local",
+                      "detail": "start and goal are not connected by the roadmap, the direct motion or the local planner",
+                      "timing_us": {
+                        "connect": 18,
+                        "optimize": 0,
+                        "refine": 0,
+                        "shortcut": 0,
+                        "table": 6,
+                        "total": 35259,
+                        "verify": 0
+                      }
+                    }
         '400': {$ref: '#/components/responses/MalformedJson'}
         '404': {$ref: '#/components/responses/UnknownScene'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
@@ -466,33 +572,54 @@ paths:
             schema: {$ref: '#/components/schemas/BatchRequest'}
             examples:
               paper:
-                summary: Three queries on the paper's scene
+                summary: Three queries on the paper's scene; the third one's start collides with the box
                 x-file: api/examples/batch.json
                 value:
-                  scene:
-                    robot: pi-5dof
-                    obstacles:
-                    - type: box
-                      center: [6.5, 15.5, 9.0]
-                      size: [10, 13, 10]
-                    roadmap: {samples: 2000, seed: 1}
-                  queries:
-                  - start:
-                      joints: [1.11, 1.23, -0.13, -4.07, 0.0]
-                    goal:
-                      joints: [1.57, 1.02, -1.82, -1.82, 0.0]
-                  - start:
-                      joints: [1.11, 1.23, -0.13, -4.07, 0.0]
-                    goal:
-                      position: [0, 20, 0]
-                  - start:
-                      position: [5, 10, 20]
-                      phi: -2.97
-                      elbow: up
-                      shoulder: front
-                    goal:
-                      joints: [0.0, 1.57, 0.0, -1.57, 0.0]
-                  options: {optimize: true}
+                  {
+                    "scene": {
+                      "robot": "pi-5dof",
+                      "obstacles": [
+                        {
+                          "type": "box",
+                          "center": [6.5, 15.5, 9.0],
+                          "size": [10, 13, 10]
+                        }
+                      ],
+                      "roadmap": {
+                        "samples": 2000,
+                        "seed": 1
+                      }
+                    },
+                    "queries": [
+                      {
+                        "start": {
+                          "joints": [1.11, 1.23, -0.13, -4.07, 0.0]
+                        },
+                        "goal": {
+                          "joints": [1.57, 1.02, -1.82, -1.82, 0.0]
+                        }
+                      },
+                      {
+                        "start": {
+                          "joints": [1.11, 1.23, -0.13, -4.07, 0.0]
+                        },
+                        "goal": {
+                          "position": [0, 20, 0]
+                        }
+                      },
+                      {
+                        "start": {
+                          "joints": [1.17, 1.16, -1.1, -3.2, 0.0]
+                        },
+                        "goal": {
+                          "joints": [1.57, 1.02, -1.82, -1.82, 0.0]
+                        }
+                      }
+                    ],
+                    "options": {
+                      "optimize": true
+                    }
+                  }
       responses:
         '200':
           description: One result per query, in order.
@@ -503,44 +630,135 @@ paths:
                 mixed:
                   x-file: api/examples/response-batch.json
                   value:
-                    scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
-                    cache: built
-                    results:
-                    - status: found
-                      method: roadmap
-                      path:
-                        waypoints:
-                        - joints: [1.11, 1.23, -0.13, -4.07, 0.0]
-                          position: [4.9655, 10.0022, 19.9949]
-                        - joints: [1.365, 1.34, -0.615, -3.635, 0.0]
-                          position: [2.9634, 14.1957, 17.5557]
-                        - joints: [1.62, 1.45, -1.1, -3.2, 0.0]
-                          position: [-0.8104, 16.4573, 13.8652]
-                        - joints: [1.595, 1.235, -1.46, -2.51, 0.0]
-                          position: [-0.4918, 20.316, 6.6288]
-                        - joints: [1.57, 1.02, -1.82, -1.82, 0.0]
-                          position: [0.0159, 19.9688, -0.0045]
-                        cartesian_length: 26.175
-                        joint_length: 3.0321
-                        max_joint_step: 0.69
-                      timing_us: {total: 412, connect: 96, table: 3, optimize: 141, refine: 22, shortcut: 87, verify: 54}
-                    - status: found
-                      method: local
-                      path:
-                        waypoints:
-                        - joints: [1.11, 1.23, -0.13, -4.07, 0.0]
-                          position: [4.9655, 10.0022, 19.9949]
-                        - joints: [1.3, 1.5, -0.9, -3.1, 0.0]
-                          position: [4.8398, 17.4335, 18.532]
-                        - joints: [1.5708, 1.018, -2.0552, -1.319, 0.0]
-                          position: [0.0, 20.0, 0.0]
-                        cartesian_length: 29.314
-                        joint_length: 3.4753
-                        max_joint_step: 1.781
-                      timing_us: {total: 655, connect: 310, table: 2, optimize: 150, refine: 18, shortcut: 112, verify: 61}
-                    - status: invalid
-                      error: {type: 'urn:armplan:problem:start_invalid', title: Start configuration invalid, status: 422,
-                        detail: the start configuration collides with obstacle 0 (box), code: start_invalid, field: 'queries[2].start'}
+                    {
+                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "cache": "hit",
+                      "results": [
+                        {
+                          "status": "found",
+                          "method": "roadmap",
+                          "path": {
+                            "waypoints": [
+                              {
+                                "joints": [1.11, 1.23, -0.13, -4.07, 0.0],
+                                "position": [4.9655, 10.0022, 19.9949]
+                              },
+                              {
+                                "joints": [1.1843, 1.3691, -0.4172, -3.913, 0.0],
+                                "position": [4.3334, 10.6476, 19.4222]
+                              },
+                              {
+                                "joints": [1.2541, 1.4285, -0.5657, -3.8151, 0.0],
+                                "position": [3.7012, 11.293, 18.8495]
+                              },
+                              {
+                                "joints": [1.3795, 1.4806, -0.7579, -3.6572, 0.0],
+                                "position": [2.4369, 12.5838, 17.7042]
+                              },
+                              {
+                                "joints": [1.5768, 1.4505, -0.9539, -3.3955, 0.0],
+                                "position": [-0.0917, 15.1653, 15.4136]
+                              },
+                              {
+                                "joints": [1.5748, 1.544, -1.3934, -2.9798, 0.0],
+                                "position": [-0.0648, 16.3662, 11.5591]
+                              },
+                              {
+                                "joints": [1.573, 1.496, -1.6698, -2.5856, 0.0],
+                                "position": [-0.0379, 17.5671, 7.7045]
+                              },
+                              {
+                                "joints": [1.5714, 1.3164, -1.8149, -2.1912, 0.0],
+                                "position": [-0.011, 18.768, 3.85]
+                              },
+                              {
+                                "joints": [1.57, 1.02, -1.82, -1.82, 0.0],
+                                "position": [0.0159, 19.9688, -0.0045]
+                              }
+                            ],
+                            "cartesian_length": 24.8059,
+                            "joint_length": 3.258,
+                            "max_joint_step": 0.4395
+                          },
+                          "timing_us": {
+                            "connect": 20,
+                            "optimize": 97,
+                            "refine": 0,
+                            "shortcut": 269,
+                            "table": 33,
+                            "total": 481,
+                            "verify": 49
+                          }
+                        },
+                        {
+                          "status": "found",
+                          "method": "roadmap",
+                          "path": {
+                            "waypoints": [
+                              {
+                                "joints": [1.11, 1.23, -0.13, -4.07, 0.0],
+                                "position": [4.9655, 10.0022, 19.9949]
+                              },
+                              {
+                                "joints": [1.1843, 1.3691, -0.4172, -3.913, 0.0],
+                                "position": [4.3334, 10.6476, 19.4222]
+                              },
+                              {
+                                "joints": [1.2541, 1.4285, -0.5657, -3.8151, 0.0],
+                                "position": [3.7012, 11.293, 18.8495]
+                              },
+                              {
+                                "joints": [1.3795, 1.4806, -0.7579, -3.6572, 0.0],
+                                "position": [2.4369, 12.5838, 17.7042]
+                              },
+                              {
+                                "joints": [1.5768, 1.4505, -0.9539, -3.3955, 0.0],
+                                "position": [-0.0917, 15.1653, 15.4136]
+                              },
+                              {
+                                "joints": [1.575, 1.5069, -1.3462, -3.0221, 0.0],
+                                "position": [-0.0688, 16.374, 11.5602]
+                              },
+                              {
+                                "joints": [1.5734, 1.4316, -1.5794, -2.6762, 0.0],
+                                "position": [-0.0459, 17.5827, 7.7068]
+                              },
+                              {
+                                "joints": [1.572, 1.244, -1.6849, -2.3455, 0.0],
+                                "position": [-0.0229, 18.7913, 3.8534]
+                              },
+                              {
+                                "joints": [1.5708, 0.9659, -1.6624, -2.0524, 0.0],
+                                "position": [0.0, 20.0, -0.0]
+                              }
+                            ],
+                            "cartesian_length": 24.7968,
+                            "joint_length": 2.9976,
+                            "max_joint_step": 0.3923
+                          },
+                          "timing_us": {
+                            "connect": 82,
+                            "optimize": 90,
+                            "refine": 0,
+                            "shortcut": 279,
+                            "table": 32,
+                            "total": 541,
+                            "verify": 47
+                          }
+                        },
+                        {
+                          "status": "invalid",
+                          "error": {
+                            "type": "urn:armplan:problem:start_invalid",
+                            "title": "Start configuration invalid",
+                            "status": 422,
+                            "detail": "the start is in collision (link radii and margin included)",
+                            "code": "start_invalid",
+                            "field": "queries[2].start"
+                          }
+                        }
+                      ]
+                    }
         '400': {$ref: '#/components/responses/MalformedJson'}
         '404': {$ref: '#/components/responses/UnknownScene'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
@@ -691,7 +909,11 @@ paths:
                 ready:
                   x-file: api/examples/response-readyz.json
                   value:
-                    {status: ready, scenes_ready: 3, builds_running: 1}
+                    {
+                      "status": "ready",
+                      "builds_running": 0,
+                      "scenes_ready": 2
+                    }
         '503':
           description: 'Starting up or shutting down (`status: not_ready`).'
           content:
@@ -897,8 +1119,14 @@ components:
             buildTimeout:
               x-file: api/examples/response-problem-build-timeout.json
               value:
-                {type: 'urn:armplan:problem:build_timeout', title: Build timeout, status: 503, detail: the scene is still
-                    building after 30000 ms; the build goes on, code: build_timeout, retry_after_s: 2}
+                {
+                  "type": "urn:armplan:problem:build_timeout",
+                  "title": "Build timeout",
+                  "status": 503,
+                  "detail": "scene 1c769003103dfe13dca88fb5475dc309 is still being prepared after 100 ms; the build goes on",
+                  "code": "build_timeout",
+                  "retry_after_s": 2
+                }
             overloaded:
               value:
                 type: urn:armplan:problem:overloaded

@@ -72,6 +72,7 @@ const EXAMPLES: &[(&str, Check)] = &[
         drop(round_trip::<PlanRequest>(n))
     }),
     ("plan-paper.json", check::<PlanRequest>),
+    ("plan-no-path.json", check::<PlanRequest>),
     ("batch.json", check::<BatchRequest>),
     ("fk.json", check::<FkRequest>),
     ("ik.json", check::<IkRequest>),
@@ -79,9 +80,6 @@ const EXAMPLES: &[(&str, Check)] = &[
         drop(round_trip::<SceneStatus>(n))
     }),
     ("response-scene-ready.json", |n| {
-        drop(round_trip::<SceneStatus>(n))
-    }),
-    ("response-scene-failed.json", |n| {
         drop(round_trip::<SceneStatus>(n))
     }),
     ("response-scene-get-building.json", |n| {

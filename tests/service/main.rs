@@ -7,6 +7,7 @@ mod cache;
 mod contract;
 mod definition;
 mod errors;
+mod examples;
 mod faults;
 mod fuzz;
 mod hash;
