@@ -2,18 +2,18 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
-        "assets/index-B2tU6u8e.js",
-        "\"0549a679df5c796739b555409459593e\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-B2tU6u8e.js")),
+        "assets/index-COyN0fGY.css",
+        "\"00adb86bb45d1420ff9c22ea31885303\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-COyN0fGY.css")),
     ),
     (
-        "assets/index-B5PPd9XN.css",
-        "\"50f0ca941aacda7f3d5fd8661f168732\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-B5PPd9XN.css")),
+        "assets/index-TWvzva1O.js",
+        "\"8e225c1c4748ced29ab7e63dd520645d\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-TWvzva1O.js")),
     ),
     (
         "index.html",
-        "\"1f8d26506863d1e64fa98f0f3b936e2d\"",
+        "\"9647f6eed934ece5b5729aff14f33645\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]

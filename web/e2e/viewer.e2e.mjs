@@ -8,8 +8,9 @@
 // drawn and the animation runs (and pauses, and scrubs), saves a screenshot to
 // docs/viewer.png (SCREENSHOT overrides), opens a scene by id that only the service knows
 // and checks that its obstacles are drawn, and checks that API errors are shown with their
-// code. Every request the page makes must go to the server's origin (the page works
-// offline). Ends with "N passed, N failed"; exit status 1 on any failure.
+// code, that the plan result and the error panel fit a 1400 x 900 screen, that a failed
+// Open clears the previous scene, and that every entry of the Example menu loads. Every
+// request the page makes must go to the server's origin (the page works offline). Ends with "N passed, N failed"; exit status 1 on any failure.
 import { chromium } from 'playwright-core';
 import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -26,6 +27,8 @@ const screenshotPath = process.env.SCREENSHOT || join(here, '..', '..', 'docs', 
 const executablePath = process.env.CHROMIUM || '/usr/bin/chromium';
 const BUILD_TIMEOUT_MS = Number(process.env.E2E_BUILD_TIMEOUT_MS || 180000);
 const PAPER_START = [1.11, 1.23, -0.13, -4.07, 0];
+// The screen the page must fit: the plan result and the errors without scrolling.
+const VIEWPORT = { width: 1400, height: 900 };
 
 const t0 = Date.now();
 let passed = 0;
@@ -52,7 +55,7 @@ const userDataDir = mkdtempSync(join(tmpdir(), 'armplan-e2e-'));
 const context = await chromium.launchPersistentContext(userDataDir, {
   executablePath,
   headless: true,
-  viewport: { width: 1280, height: 800 },
+  viewport: VIEWPORT,
   args: [
     '--headless',
     '--no-sandbox',
@@ -152,6 +155,12 @@ try {
   must('the paper query is planned', s.plan && s.plan.status === 'found', s.plan ? `${s.plan.status}, ${s.plan.waypoints} waypoints, cache ${s.plan.cache}` : JSON.stringify(s.error));
   check('the path is drawn', s.drawn.waypoints === s.plan.waypoints && s.drawn.tracePoints > s.plan.waypoints, `${s.drawn.waypoints} waypoints, ${s.drawn.tracePoints} trace points`);
   check('the result is shown', (await page.locator('#plan-result tr').count()) >= 10 && /found/.test(await page.textContent('#plan-status')), await page.textContent('#plan-status'));
+  const aboveFold = async (sel) => {
+    const b = await page.locator(sel).boundingBox();
+    return { ok: !!b && b.y >= 0 && b.y + b.height <= VIEWPORT.height, detail: b ? `${sel} ends at y = ${Math.round(b.y + b.height)} of ${VIEWPORT.height}` : `${sel} not laid out` };
+  };
+  let fold = await aboveFold('#plan-result');
+  check('the plan result is above the fold', fold.ok, fold.detail);
   const wp = await page.evaluate(() => {
     // each waypoint's position (the service's FK) against the page's FK of its joints
     const h = window.__armplan;
@@ -231,6 +240,8 @@ try {
   s = await state();
   const shownCode = await page.textContent('#error-box .code');
   const shownDetail = await page.textContent('#error-box .detail');
+  fold = await aboveFold('#error-box');
+  check('the error panel is above the fold', fold.ok, fold.detail);
   check('an invalid obstacle shows its problem', s.error.code === 'invalid_obstacle' && s.error.status === 422 && shownCode === 'invalid_obstacle' && shownDetail.length > 0 && (await page.isVisible('#error-box')), `${shownCode}: ${shownDetail} (${s.error.field || 'no field'})`);
 
   await page.fill('#scene-json', '{"robot": "pi-5dof", ');
@@ -242,6 +253,18 @@ try {
   await page.click('#open-scene');
   await page.waitForFunction(() => document.querySelector('#error-box .code').textContent === 'unknown_scene', null, { timeout: 10000 }).catch(() => {});
   check('an unknown scene id shows unknown_scene', (await page.textContent('#error-box .code')) === 'unknown_scene', await page.textContent('#error-box .detail'));
+  s = await state();
+  check('a failed Open clears the old scene and plan', s.scene.id === null && !s.scene.known && !s.plan && s.drawn.obstacles === 0 && s.drawn.links === 0 && s.drawn.waypoints === 0, JSON.stringify({ scene: s.scene, plan: s.plan, drawn: s.drawn }));
+  // ---- every entry of the Example menu loads ----
+  const entries = await page.$$eval('#example option', (os) => os.map((o) => o.value).filter(Boolean));
+  check('the Example menu offers scenes and plan requests only', entries.length > 0 && !entries.some((n) => /^(fk|ik|response-)/.test(n)), entries.join(' '));
+  for (const name of entries) {
+    await page.selectOption('#example', name);
+    await page.click('#load-scene');
+    await waitState((s) => s.scene.status === 'building' || s.scene.status === 'ready' || s.error, 30000, `the answer to ${name}`);
+    s = await state();
+    check(`example ${name} loads`, !s.error && !!s.scene.id && s.drawn.links > 0, s.error ? `${s.error.code}: ${s.error.detail}` : `${s.scene.status}, ${s.drawn.obstacles} obstacles, ${s.drawn.links} links`);
+  }
 
   check('every request stays on the server (offline)', foreign.length === 0, foreign.slice(0, 3).join(' '));
   check('no page errors', pageErrors.length === 0, pageErrors.slice(0, 3).join(' | '));

@@ -5,11 +5,17 @@ import { resolveRobot, frames, origins, endEffector } from './kinematics.js';
 import { Timeline, densify } from './animation.js';
 import { View3D } from './view3d.js';
 
-// The example bodies of the API, embedded at build time (no request needed).
+// The example bodies of the API, embedded at build time (no request needed): the scenes
+// and the plan requests (scene + query). FK and IK requests also name a robot, but carry
+// no obstacles and are no scenes.
+/** Whether `body` is a scene (a robot and its obstacles). */
+function isScene(body) {
+  return !!body && body.robot !== undefined && Array.isArray(body.obstacles);
+}
 const EXAMPLE_FILES = import.meta.glob('../../api/examples/*.json', { eager: true, import: 'default' });
 const EXAMPLES = Object.entries(EXAMPLE_FILES)
   .map(([path, body]) => ({ name: path.split('/').pop(), body }))
-  .filter(({ body }) => body && (body.robot !== undefined || (body.scene && body.start && body.goal)))
+  .filter(({ body }) => isScene(body) || (body && isScene(body.scene) && body.start && body.goal))
   .sort((a, b) => a.name.localeCompare(b.name));
 const DEFAULT_EXAMPLE = 'plan-paper.json';
 const PAPER_QUERY = { start: [1.11, 1.23, -0.13, -4.07, 0], goal: [1.57, 1.02, -1.82, -1.82, 0] };
@@ -47,6 +53,7 @@ function showError(e) {
   st.error = err;
   st.errors++;
   const box = $('error-box');
+  $('errors').hidden = false; // the section shows only while there is an error
   box.hidden = false;
   $('no-error').hidden = true;
   box.querySelector('.code').textContent = err.code;
@@ -64,6 +71,7 @@ function clearError() {
   st.error = null;
   $('error-box').hidden = true;
   $('no-error').hidden = false;
+  $('errors').hidden = true;
 }
 $('error-dismiss').addEventListener('click', clearError);
 
@@ -130,7 +138,7 @@ function fillExamples() {
   const sel = $('example');
   sel.append(Object.assign(document.createElement('option'), { value: '', textContent: '(paste JSON below)' }));
   for (const ex of EXAMPLES) {
-    const kind = ex.body.robot !== undefined ? 'scene' : 'scene + query';
+    const kind = isScene(ex.body) ? 'scene' : 'scene + query';
     sel.append(Object.assign(document.createElement('option'), { value: ex.name, textContent: `${ex.name} (${kind})` }));
   }
   sel.addEventListener('change', () => useExample(sel.value));
@@ -139,7 +147,7 @@ function fillExamples() {
 function useExample(name) {
   const ex = EXAMPLES.find((e) => e.name === name);
   if (!ex) return;
-  const scene = ex.body.robot !== undefined ? ex.body : ex.body.scene;
+  const scene = isScene(ex.body) ? ex.body : ex.body.scene;
   $('scene-json').value = JSON.stringify(scene, null, 2);
   if (ex.body.start) {
     setEndpoint('start', ex.body.start);
@@ -440,6 +448,15 @@ async function openScene(id) {
     showSceneStatus(r.body);
     if (r.body.status === 'building') poll(r.body.scene_id);
   } catch (e) {
+    // Nothing of the previous scene stays on screen: it is not the one asked for.
+    resetPlan();
+    resetRoadmap();
+    st.sceneId = null;
+    st.sceneStatus = 'none';
+    st.stats = null;
+    kvTable($('scene-stats'), []);
+    drawScene(null);
+    $('view-hint').textContent = '';
     setStatus($('scene-status'), 'error', `open failed: ${e.code}`);
     showError(e);
   }

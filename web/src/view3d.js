@@ -102,8 +102,10 @@ export class View3D {
     this.groups.helpers.add(axes);
     this.camera.near = r / 1000;
     this.camera.far = r * 100;
-    // From the front left and above: the paper's arm reaches round its box on this side.
-    this.camera.position.set(-r * 0.85, -r * 1.45, r * 1.1);
+    // From the front right and above, across the arm: the paper's arm (docs/design.md)
+    // turns from its start (yaw 1.11 rad) to its goal (1.57 rad) in planes nearly
+    // perpendicular to this view, so its start pose is seen side-on, not edge-on.
+    this.camera.position.set(r * 1.45, -r * 0.85, r * 1.1);
     this.camera.updateProjectionMatrix();
     if (this.controls) {
       this.controls.target.set(r * 0.1, r * 0.2, r * 0.3);
