@@ -8,6 +8,7 @@ mod cache;
 mod contract;
 mod definition;
 mod errors;
+mod examples;
 mod faults;
 mod fuzz;
 mod hash;
