@@ -420,7 +420,7 @@ paths:
                       cartesian_length: 26.175
                       joint_length: 3.0321
                       max_joint_step: 0.69
-                    timing_us: {total: 412, connect: 96, table: 3, optimize: 141, refine: 22, shortcut: 87, verify: 54}
+                    timing_us: {total: 412, connect: 96, table: 3, local: 0, optimize: 141, refine: 22, shortcut: 87, verify: 54, other: 9}
                 noPath:
                   x-file: api/examples/response-plan-no-path.json
                   value:
@@ -428,7 +428,7 @@ paths:
                     scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f
                     cache: loaded
                     method: local
-                    timing_us: {total: 1830, connect: 1790, table: 4, optimize: 0, refine: 0, shortcut: 0, verify: 0}
+                    timing_us: {total: 1830, connect: 1790, table: 4, local: 30, optimize: 0, refine: 0, shortcut: 0, verify: 0, other: 6}
                     detail: start and goal are not connected by the roadmap, the direct motion or the local
                       planner
         '400': {$ref: '#/components/responses/MalformedJson'}
@@ -513,7 +513,7 @@ paths:
                         cartesian_length: 26.175
                         joint_length: 3.0321
                         max_joint_step: 0.69
-                      timing_us: {total: 412, connect: 96, table: 3, optimize: 141, refine: 22, shortcut: 87, verify: 54}
+                      timing_us: {total: 412, connect: 96, table: 3, local: 0, optimize: 141, refine: 22, shortcut: 87, verify: 54, other: 9}
                     - status: found
                       method: local
                       path:
@@ -527,7 +527,7 @@ paths:
                         cartesian_length: 29.314
                         joint_length: 3.4753
                         max_joint_step: 1.781
-                      timing_us: {total: 655, connect: 310, table: 2, optimize: 150, refine: 18, shortcut: 112, verify: 61}
+                      timing_us: {total: 655, connect: 310, table: 2, local: 0, optimize: 150, refine: 18, shortcut: 112, verify: 61, other: 2}
                     - status: invalid
                       error: {type: 'urn:armplan:problem:start_invalid', title: Start configuration invalid, status: 422,
                         detail: the start configuration collides with obstacle 0 (box), code: start_invalid, field: 'queries[2].start'}
@@ -845,7 +845,8 @@ components:
         The body is JSON but cannot be answered: wrong shape (`invalid_request`: unknown,
         missing or mistyped field, both or neither of `scene_id` and `scene`), invalid scene
         (`invalid_scene`, `invalid_robot`, `invalid_obstacle`, `invalid_params`), invalid
-        joint vector or position (`invalid_joints`, `invalid_position`), start or goal in
+        joint vector or position (`invalid_joints`; `invalid_position`: a coordinate not
+        finite or beyond 1e6, on every route alike), start or goal in
         collision, out of limits or unreachable (`start_invalid`, `goal_invalid`,
         `unreachable`), a scene whose build failed (`scene_failed`), or a bound of this
         service exceeded (`limit_exceeded`).
@@ -1361,7 +1362,8 @@ components:
       enum: [hit, built, loaded]
     PlanMethod:
       description: |
-        The planner that produced the answer (for `no_path`, the last one tried):
+        The planner that produced the answer (for `no_path`, the last one that ran; the
+        `/metrics` plan counters carry the same label):
         `roadmap` (endpoints connected to roadmap nodes, the path read from the tables),
         `direct` (the straight joint motion), `local` (the bounded local planner,
         RRT-Connect in joint space, solving the query directly when the roadmap connects
@@ -1387,17 +1389,22 @@ components:
         joints: {$ref: '#/components/schemas/JointVector'}
         position: {$ref: '#/components/schemas/Point'}
     PlanTiming:
-      description: Time per planning stage (microseconds); a stage that did not run is 0.
+      description: >-
+        Time per planning stage (microseconds); a stage that did not run is 0. The stages add
+        up to `total` exactly: `total = connect + table + local + optimize + refine + shortcut
+        + verify + other`.
       type: object
-      required: [total, connect, table, optimize, refine, shortcut, verify]
+      required: [total, connect, table, local, optimize, refine, shortcut, verify, other]
       properties:
         total: {type: integer, minimum: 0, description: 'The whole request, waiting for the build excluded.'}
-        connect: {type: integer, minimum: 0}
-        table: {type: integer, minimum: 0}
+        connect: {type: integer, minimum: 0, description: 'Resolving start and goal and their roadmap candidates, IK included.'}
+        table: {type: integer, minimum: 0, description: 'Choosing the node pair, certifying its connections, reading the path from the tables.'}
+        local: {type: integer, minimum: 0, description: 'The direct motion and the local planner, the fallbacks after the roadmap.'}
         optimize: {type: integer, minimum: 0}
         refine: {type: integer, minimum: 0}
         shortcut: {type: integer, minimum: 0}
         verify: {type: integer, minimum: 0}
+        other: {type: integer, minimum: 0, description: 'Everything outside the planner stages: reading the endpoints, waiting for and handing over to a planning thread, measuring the path.'}
     BatchRequest:
       description: Many queries on one scene; exactly one of `scene_id` and `scene`.
       type: object

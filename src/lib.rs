@@ -154,8 +154,21 @@ impl AppState {
         match scene {
             SceneRef::Id(id) => self.0.cache.get_id(id, wait).await,
             SceneRef::Inline(s) => {
-                let input =
-                    convert::scene(s, "scene", &self.0.config.limits, self.0.config.cache_bytes)?;
+                // Validate and hash first; the collision world is built only for a scene
+                // neither memory nor the store knows (one they know was accepted when it
+                // entered, and acceptance depends on nothing the hash does not cover), so
+                // a cache hit builds no parry world on this runtime thread.
+                let (limits, budget) = (&self.0.config.limits, self.0.config.cache_bytes);
+                let input = convert::scene_hashed(s, "scene", limits, budget)?;
+                if self
+                    .0
+                    .cache
+                    .lookup(&input.scene.hash().id())
+                    .await?
+                    .is_none()
+                {
+                    convert::accept(&input, "scene")?;
+                }
                 self.0.cache.get(input, wait).await
             }
         }
@@ -163,12 +176,15 @@ impl AppState {
 
     /// Counts a query's outcome in the metrics.
     pub fn record_plan<T>(&self, result: &Result<T, Error>, outcome: &PlanOutcome) {
-        let status = match (&outcome.status, result) {
-            (_, Err(_)) => "invalid",
-            (armplan_core::planner::PlanStatus::Found, _) => "found",
-            _ => "no_path",
+        // One source of truth: the outcome names both (a query whose answer is an error
+        // is `invalid` with no method, whatever the planner said).
+        let (status, method) = match result {
+            Err(_) => ("invalid", "none"),
+            Ok(_) => (
+                outcome.status.name(),
+                outcome.method().map_or("none", |m| m.name()),
+            ),
         };
-        let method = outcome.method.map_or("none", |m| m.name());
         self.0.metrics.plan(
             status,
             method,

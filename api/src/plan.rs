@@ -255,7 +255,9 @@ pub struct Waypoint {
     pub position: Point,
 }
 
-/// Time per planning stage, in microseconds; a stage that did not run is 0.
+/// Time per planning stage, in microseconds; a stage that did not run is 0. The stages
+/// add up to `total` exactly: `total = connect + table + local + optimize + refine +
+/// shortcut + verify + other`.
 #[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct PlanTiming {
     /// The whole request, waiting for the build excluded (us).
@@ -264,6 +266,8 @@ pub struct PlanTiming {
     pub connect: u64,
     /// Choosing the node pair and reading the path from the tables (us).
     pub table: u64,
+    /// The direct motion and the local planner, the fallbacks after the roadmap (us).
+    pub local: u64,
     /// Path point optimisation (us).
     pub optimize: u64,
     /// Refining (us).
@@ -272,6 +276,30 @@ pub struct PlanTiming {
     pub shortcut: u64,
     /// Re-verifying the whole path (us).
     pub verify: u64,
+    /// Everything outside the planner's stages: reading the request's endpoints, waiting
+    /// for and handing over to a planning thread, measuring the path (us).
+    pub other: u64,
+}
+
+impl PlanTiming {
+    /// The sum of the named planner stages (everything but `total` and `other`).
+    pub fn stages(&self) -> u64 {
+        self.connect
+            + self.table
+            + self.local
+            + self.optimize
+            + self.refine
+            + self.shortcut
+            + self.verify
+    }
+
+    /// Sets `total` to `total_us` (at least the stages' sum, against rounding) and
+    /// `other` to what the stages leave of it, so the stages add up to `total`.
+    pub fn close(&mut self, total_us: u64) {
+        let stages = self.stages();
+        self.total = total_us.max(stages);
+        self.other = self.total - stages;
+    }
 }
 
 /// `POST /v1/plan/batch`: many queries on one scene, `{"scene_id" | "scene", "queries",

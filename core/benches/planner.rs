@@ -1,5 +1,8 @@
 //! Query time on the prepared paper roadmap (2,000 points): the table part and the whole
-//! query with and without post-processing, over seeded uniform and hard start/goal pairs.
+//! query with and without post-processing, over three seeded sets of start/goal pairs,
+//! each named for what it holds: `uniform` (independent uniformly drawn valid
+//! configurations, no filter), `straight-free` (such pairs whose straight joint motion is
+//! free) and `hard` (such pairs whose straight joint motion collides).
 
 use armplan_core::planner::{Endpoint, PlanOptions, Prepared};
 use armplan_core::roadmap::RoadmapParams;
@@ -11,15 +14,22 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 
-fn pairs(prep: &Prepared, hard: bool, n: usize) -> Vec<(Endpoint, Endpoint)> {
+/// Which pairs a set keeps: every pair (`None`), or those whose straight motion is free
+/// (`Some(true)`) or collides (`Some(false)`).
+fn pairs(prep: &Prepared, straight_free: Option<bool>, n: usize) -> Vec<(Endpoint, Endpoint)> {
     let c = prep.checker();
-    let mut rng = ChaCha8Rng::seed_from_u64(if hard { 22 } else { 21 });
+    let seed = match straight_free {
+        None => 23,
+        Some(true) => 21,
+        Some(false) => 22,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut random =
         || sampling::random_valid(c, &mut rng, 1_000_000).expect("a valid configuration");
     let mut out = Vec::new();
     while out.len() < n {
         let (a, b) = (random(), random());
-        if hard != c.check_motion(&a, &b) {
+        if straight_free.is_none_or(|free| free == c.check_motion(&a, &b)) {
             out.push((Endpoint::Joints(a), Endpoint::Joints(b)));
         }
     }
@@ -38,8 +48,12 @@ fn bench(c: &mut Criterion) {
     };
     let full = PlanOptions::default();
     let mut g = c.benchmark_group("plan/paper/2000");
-    for (name, hard) in [("uniform", false), ("hard", true)] {
-        let qs = pairs(&prep, hard, 256);
+    for (name, straight_free) in [
+        ("uniform", None),
+        ("straight-free", Some(true)),
+        ("hard", Some(false)),
+    ] {
+        let qs = pairs(&prep, straight_free, 256);
         let mut i = 0;
         g.bench_function(format!("{name}/table_path"), |b| {
             b.iter(|| {

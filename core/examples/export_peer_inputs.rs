@@ -344,8 +344,8 @@ fn graph_of_size(checker: &CollisionChecker, n: usize, seed: u64) -> (usize, Vec
 
 fn outcome_json(i: usize, kind: &str, out: &PlanOutcome, wall_us: f64) -> String {
     let status = match &out.status {
-        PlanStatus::Found => "found".to_string(),
-        PlanStatus::NoPath => "no_path".to_string(),
+        PlanStatus::Found { .. } => "found".to_string(),
+        PlanStatus::NoPath { .. } => "no_path".to_string(),
         PlanStatus::InvalidStart(e) => format!("invalid_start: {e}"),
         PlanStatus::InvalidGoal(e) => format!("invalid_goal: {e}"),
     };
@@ -353,16 +353,18 @@ fn outcome_json(i: usize, kind: &str, out: &PlanOutcome, wall_us: f64) -> String
         ("i", i.to_string()),
         ("kind", json_str(kind)),
         ("status", json_str(&status)),
-        ("found", (out.path.is_some()).to_string()),
+        ("found", (out.path().is_some()).to_string()),
         (
             "method",
-            out.method.map_or("null".into(), |m| json_str(m.name())),
+            out.path()
+                .and(out.method())
+                .map_or("null".into(), |m| json_str(m.name())),
         ),
         ("time_us", json_f(out.timing.total)),
         ("wall_us", json_f(wall_us)),
         ("timed_out", out.stats.timed_out.to_string()),
     ];
-    if let Some(p) = &out.path {
+    if let Some(p) = out.path() {
         fields.push(("cartesian_length", json_f(p.cartesian_length)));
         fields.push(("joint_length", json_f(p.joint_length)));
         fields.push(("max_joint_step", json_f(p.max_joint_step)));
@@ -545,7 +547,7 @@ fn export(o: &Options) -> Result<(), Error> {
     }
     plans.push_str("]\n");
     std::fs::write(dir.join("plans_ours.json"), plans)?;
-    let found = results.iter().filter(|(r, _)| r.path.is_some()).count();
+    let found = results.iter().filter(|(r, _)| r.path().is_some()).count();
     eprintln!("export: {} queries, {found} found", qs.len());
 
     // The collision model check: random configurations (most far from the box) and
@@ -789,7 +791,7 @@ fn serve(o: &Options) -> Result<(), Error> {
                 let wall: Vec<f64> = results.iter().map(|(_, w)| *w).collect();
                 let found: Vec<String> = results
                     .iter()
-                    .map(|(r, _)| r.path.is_some().to_string())
+                    .map(|(r, _)| r.path().is_some().to_string())
                     .collect();
                 json_obj(&[
                     ("time_us", json_floats(&us)),

@@ -30,3 +30,78 @@ pub const MAX_SAMPLES: usize = 30_000;
 /// Joint step (radians) between evaluations when integrating the end-effector trace
 /// length of a motion.
 pub const TRACE_STEP: Real = 0.1;
+
+// --- Query planner tunables -------------------------------------------------------------
+//
+// Each trades answer quality against query time; none changes what a roadmap build
+// produces (so none is part of the scene hash). Changing one changes answers: the
+// service's byte-identical-answer checks would show it.
+
+/// Default refining step (radians), [`crate::planner::PlanOptions::step`]: the largest
+/// per-joint difference between returned waypoints of an optimised path, as in the
+/// paper. Smaller gives more waypoints (finer execution), no other change.
+pub const PLAN_STEP: Real = 0.8;
+/// Smallest refining step (radians) the planner subdivides to: bounds the waypoints of a
+/// path of joint length `L` by about `L / MIN_STEP`, whatever a request asks.
+pub const MIN_STEP: Real = 0.01;
+/// Default weight of the difference to the goal configuration in path point optimisation
+/// (the paper's `e2`): higher pulls interior waypoints towards the goal's posture at the
+/// cost of larger steps between them.
+pub const GOAL_WEIGHT: Real = 0.1;
+/// Default seed of the shortcutting and local planner RNG.
+pub const PLAN_SEED: u64 = 1;
+/// Default roadmap points tried around each endpoint: more finds connections past
+/// obstacles more often, at `O(k^2)` table look-ups and up to `k` IK solves per end.
+pub const NEIGHBOURS: usize = 8;
+/// Default iteration budget of the local planner (RRT-Connect): more solves harder
+/// queries the roadmap misses, at up to that many certified motion checks.
+pub const LOCAL_ITERATIONS: usize = 4_000;
+/// Node pairs whose connections are certified before the roadmap stage gives up: more
+/// finds a connectable pair more often, at two motion checks per pair at worst.
+pub const MAX_PAIRS: usize = 48;
+/// Largest per-joint difference (radians) of a connection motion between an endpoint and
+/// a roadmap node: larger accepts longer (riskier, costlier to certify) connections.
+pub const MAX_CONNECTION_STEP: Real = std::f64::consts::PI;
+/// Approach angles (uniform over `[-pi, pi)`) tried when a Cartesian endpoint needs
+/// configurations of its own (fallbacks, and telling "unreachable" from "in collision"):
+/// more finds narrow collision-free postures, at four IK solves per angle.
+pub const ENDPOINT_PHI_GRID: usize = 64;
+/// Uniform approach angles tried per waypoint by path point optimisation: more gives a
+/// better optimum, at four IK solves and one validity check per angle and waypoint.
+pub const OPTIMISE_PHI_GRID: usize = 8;
+/// Approach-angle offsets (radians) tried around a waypoint's own by path point
+/// optimisation: the fine search next to the current posture.
+pub const OPTIMISE_LOCAL_PHI: [Real; 4] = [-0.3, -0.15, 0.15, 0.3];
+/// Re-runs of the optimisation's dynamic program after forbidding failed transitions:
+/// more rescues more optimisations, each re-run certifying the new transitions.
+pub const OPTIMISE_ROUNDS: usize = 6;
+/// Largest per-joint difference (radians) of a new transition in path point optimisation.
+pub const OPTIMISE_MAX_TRANSITION_STEP: Real = std::f64::consts::PI;
+/// Joint step (radians) a path is subdivided to before shortcutting, so shortcuts can
+/// start and end inside the original segments (measured on the paper scene: hard-pair
+/// paths 3% shorter than shortcutting between the original waypoints only), at more
+/// shortcut attempts.
+pub const SHORTCUT_DENSITY: Real = 0.5;
+/// Depth of the midpoint recursion of straightening (up to `2^depth` pieces a segment):
+/// deeper pulls traces closer to their chords, at more IK solves and motion checks.
+pub const STRAIGHTEN_DEPTH: usize = 4;
+/// A segment whose end-effector trace is within this factor of its chord is left as it is
+/// by straightening: lower straightens more, at more work for little gain.
+pub const STRAIGHT_ENOUGH: Real = 1.01;
+/// Largest per-joint change (radians) of one local-planner extension: larger explores
+/// faster but each extension's motion check fails more often near obstacles.
+pub const RRT_EXTEND_STEP: Real = 0.5;
+/// Distance (robot units) within which a Cartesian endpoint is taken as the other
+/// endpoint's own end-effector point, so the query is a null motion (zero-length path).
+pub const NULL_MOTION_TOLERANCE: Real = 1e-9;
+
+// --- Roadmap build tunables outside the scene parameters ---------------------------------
+
+/// Labelled neighbours used as numerical IK seeds by the continuation on sheets for arms
+/// without the analytic solver: more labels more points, at one IK solve per seed.
+pub const NUMERIC_SEEDS: usize = 3;
+/// Null-space steps of the numerical "solve near a posture": more comes closer to the
+/// seed posture, at one DLS solve per step.
+pub const POSTURE_STEPS: usize = 12;
+/// Fraction of the null-space difference taken per posture step (stability vs speed).
+pub const POSTURE_GAIN: Real = 0.5;

@@ -35,3 +35,27 @@ pub fn wrap_angle(a: Real) -> Real {
     }
     r
 }
+
+/// A number as error messages print it: plain when moderate, in exponent form when very
+/// large or very small, so `1e300` prints as `1e300`, not as 301 digits.
+///
+/// ```
+/// use armplan_core::math::Short;
+/// assert_eq!(Short(1e300).to_string(), "1e300");
+/// assert_eq!(Short(-2.5).to_string(), "-2.5");
+/// assert_eq!(Short(1e-9).to_string(), "1e-9");
+/// assert_eq!(Short(0.0).to_string(), "0");
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Short(pub Real);
+
+impl std::fmt::Display for Short {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v.is_finite() && v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
+}

@@ -195,8 +195,8 @@ fn draw_chunk(checker: &CollisionChecker, seed: u64, k: u64) -> (Vec<Real>, Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry as scene;
     use crate::robot::Robot;
-    use crate::scene;
 
     #[test]
     fn same_samples_with_one_or_two_threads() {

@@ -88,7 +88,7 @@ pub(super) async fn plan(
     let result = convert::outcome(&outcome, timeout);
     state.record_plan(&result, &outcome);
     let mut result = result?;
-    result.timing_us.total = started.elapsed().as_micros() as u64;
+    result.timing_us.close(started.elapsed().as_micros() as u64);
     drop(cancel);
     Ok(Json(PlanResponse::new(id, cache, result)))
 }
@@ -163,7 +163,7 @@ pub(super) async fn batch(
                     run_state.record_plan(&result, &outcome);
                     match result {
                         Ok(mut r) => {
-                            r.timing_us.total = started.elapsed().as_micros() as u64;
+                            r.timing_us.close(started.elapsed().as_micros() as u64);
                             BatchItem::Plan(r)
                         }
                         Err(e) => BatchItem::Invalid(InvalidQuery {

@@ -230,6 +230,13 @@ async fn invalid_starts_and_goals_and_options() {
             "unreachable",
             "goal.position",
         ),
+        // Beyond the accepted magnitude: the code `/v1/ik` answers (issue 14; it was
+        // `unreachable` here).
+        (
+            plan(paper_start(), json!({"position": [0, 1e300, 0]})),
+            "invalid_position",
+            "goal.position[1]",
+        ),
     ];
     for (body, code, field) in cases {
         let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
@@ -342,4 +349,40 @@ async fn build_timeout_and_overload_are_503_with_retry_after() {
     let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
     assert_eq!(r.status, 200);
     assert_eq!(r.body["cache"], "hit");
+}
+
+/// Issue 14: one code for one fault, numbers printed short. An oversized position is
+/// `invalid_position` on `/v1/plan` and on `/v1/ik`, with the same wording, and `1e300`
+/// prints as `1e300`, not as 301 digits.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_oversized_position_is_one_fault_with_a_short_number() {
+    let (app, _) = service(config(None));
+    let ik = call(
+        &app,
+        "POST",
+        "/v1/ik",
+        Some(&json!({"robot": "pi-5dof", "position": [1e300, 0, 0]})),
+    )
+    .await;
+    is_problem(&ik, 422, "invalid_position");
+    assert_eq!(ik.field(), "position[0]");
+    let scene = paper(SMALL);
+    let body = plan_body(&scene, &json!({"position": [1e300, 0, 0]}), &paper_goal());
+    let plan = call(&app, "POST", "/v1/plan", Some(&body)).await;
+    is_problem(&plan, 422, "invalid_position");
+    assert_eq!(plan.field(), "start.position[0]");
+    for (r, field) in [(&ik, "position[0]"), (&plan, "start.position[0]")] {
+        let detail = r.body["detail"].as_str().unwrap();
+        assert_eq!(
+            detail,
+            format!("{field} = 1e300 is beyond the accepted magnitude 1e6"),
+            "{detail}"
+        );
+    }
+    // A scene coordinate too.
+    let mut bad = paper(SMALL);
+    bad["obstacles"][0]["center"][0] = json!(1e300);
+    let r = call(&app, "POST", "/v1/scenes", Some(&bad)).await;
+    let detail = r.body["detail"].as_str().unwrap();
+    assert!(detail.contains("1e300") && detail.len() < 200, "{detail}");
 }

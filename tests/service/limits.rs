@@ -322,3 +322,25 @@ async fn a_dropped_request_stops_its_work() {
         checks
     );
 }
+
+/// Issue 13.11: a `no_path` answer and `/metrics` name the same method, the outcome's
+/// (the metrics said `method="none"` for every `no_path`, whatever the answer said).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_no_path_answer_and_the_metrics_name_the_same_method() {
+    let (app, state) = service(config(None));
+    let id = call(&app, "POST", "/v1/scenes", Some(&walled_scene()))
+        .await
+        .body["scene_id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    assert!(state.cache().flush(Duration::from_secs(60)).await);
+    let q = hard_queries(&app, &id, 1).await;
+    let body = json!({"scene_id": id, "start": q[0]["start"], "goal": q[0]["goal"],
+                      "options": {"timeout_ms": 10000}});
+    let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
+    assert_eq!(r.body["status"], "no_path", "{:?}", r.body);
+    assert_eq!(r.body["method"], "local", "{:?}", r.body);
+    let label = "armplan_plans_total{status=\"no_path\",method=\"local\"}";
+    assert_eq!(metric(&app, label).await, 1.0);
+}

@@ -28,11 +28,7 @@ async fn scenes_plan_batch_export_and_delete() {
     assert!(["built", "hit"].contains(&planned.body["cache"].as_str().unwrap()));
     check_path(&scene, &planned.body["path"]);
     let timing = &planned.body["timing_us"];
-    for k in [
-        "total", "connect", "table", "optimize", "refine", "shortcut", "verify",
-    ] {
-        assert!(timing[k].is_u64(), "timing_us.{k}");
-    }
+    assert_stages_add_up(timing);
 
     let ready = call(&app, "POST", "/v1/scenes", Some(&scene)).await;
     assert_eq!(ready.status, 200);
@@ -315,7 +311,7 @@ async fn table_path_queries_answer_as_the_core_does_inline_or_on_the_pool() {
             &Termination::never(),
         );
         let method = got.body["method"].as_str().unwrap().to_owned();
-        match want.path {
+        match want.path() {
             Some(path) => {
                 assert_eq!(got.body["status"], "found");
                 let joints: Vec<Vec<f64>> = got.body["path"]["waypoints"]
@@ -342,4 +338,19 @@ async fn table_path_queries_answer_as_the_core_does_inline_or_on_the_pool() {
         methods.contains("roadmap") && methods.contains("local"),
         "{methods:?}"
     );
+}
+
+/// Issue 13.11: every microsecond of `timing_us.total` belongs to a named stage (the local
+/// planner's time was in none, so `total` could be 31,176 us against 57 us of stages).
+fn assert_stages_add_up(timing: &serde_json::Value) {
+    let stages = [
+        "connect", "table", "local", "optimize", "refine", "shortcut", "verify", "other",
+    ];
+    let mut sum = 0;
+    for k in stages {
+        sum += timing[k]
+            .as_u64()
+            .unwrap_or_else(|| panic!("timing_us.{k} in {timing}"));
+    }
+    assert_eq!(timing["total"].as_u64(), Some(sum), "{timing}");
 }

@@ -170,7 +170,7 @@ pub fn compute(
     engine: Engine,
     term: &Termination,
 ) -> Result<AllPairs, AllPairsError> {
-    let width = if graph.n() <= NextHop::U16_MAX_NODES {
+    let width = if NextHop::entry_bytes(graph.n()) == 2 {
         HopWidth::U16
     } else {
         HopWidth::U32

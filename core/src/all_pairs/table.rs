@@ -60,6 +60,13 @@ impl NextHop {
     /// as the sentinel). Engines choose `U16` exactly when `n <= U16_MAX_NODES`.
     pub const U16_MAX_NODES: usize = u16::MAX as usize;
 
+    /// Bytes per entry of the table the engines write for `n` nodes: 2 (`u16`) when
+    /// `n <= U16_MAX_NODES`, else 4. The one rule writers and readers of stored tables
+    /// share.
+    pub const fn entry_bytes(n: usize) -> usize {
+        if n <= Self::U16_MAX_NODES { 2 } else { 4 }
+    }
+
     /// The number of entries (`n * n` in a valid table).
     pub fn len(&self) -> usize {
         match self {

@@ -1,8 +1,8 @@
 //! Obstacles converted to collision bodies: parry3d shapes with poses and world AABBs,
 //! plus analytic fast paths for balls and half-spaces.
 
+use crate::geometry::Obstacle;
 use crate::math::{Isometry3, Point3, Real, Vector3};
-use crate::scene::Obstacle;
 use parry3d::bounding_volume::Aabb;
 use parry3d::query::{DefaultQueryDispatcher, QueryDispatcher};
 use parry3d::shape::{
@@ -41,6 +41,8 @@ pub(crate) struct Body {
 pub(crate) enum BodyError {
     Hull,
     Mesh(String),
+    /// parry3d answers `Unsupported` for this shape against a segment or a capsule.
+    Unsupported(&'static str),
 }
 
 impl Body {
@@ -117,6 +119,9 @@ impl Body {
             Geometry::Capsule { a, b, radius } => Some(segment_aabb(a, b, *radius)),
             Geometry::Shape { pose, shape } => Some(shape.compute_aabb(pose)),
         };
+        if let Geometry::Shape { pose, shape } = &geometry {
+            check_supported(pose, shape.as_ref(), o.kind())?;
+        }
         Ok(Body { geometry, aabb })
     }
 
@@ -180,6 +185,26 @@ impl Body {
             _ => self.distance(a, b) <= radius,
         }
     }
+}
+
+/// Whether parry3d's dispatcher answers both queries a body is asked ([`Body::distance`]
+/// against a segment, [`Body::within`] against a capsule) for `shape`. Support depends on
+/// the shape types only, so one probe at construction settles it for every later query;
+/// the `unwrap_or` fallbacks there are then unreachable.
+pub(crate) fn check_supported(
+    pose: &Isometry3,
+    shape: &dyn Shape,
+    kind: &'static str,
+) -> Result<(), BodyError> {
+    let (a, b) = (Point3::origin(), Point3::new(1.0, 0.0, 0.0));
+    let seg = Segment::new(a, b);
+    let cap = Capsule::new(a, b, 1.0);
+    let d = DefaultQueryDispatcher.distance(pose, &seg as &dyn Shape, shape);
+    let i = DefaultQueryDispatcher.intersection_test(pose, &cap as &dyn Shape, shape);
+    if d.is_err() || i.is_err() {
+        return Err(BodyError::Unsupported(kind));
+    }
+    Ok(())
 }
 
 /// Distance from `p` to segment `a`-`b`.
@@ -306,6 +331,44 @@ pub(crate) fn segment_aabb(a: &Point3, b: &Point3, r: Real) -> Aabb {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// Issue 13.9: a shape parry3d cannot query against the arm (its dispatcher answers
+    /// `Unsupported`) is rejected when the body is made; the query-time fallback would
+    /// have taken it as colliding everywhere. Every shape an obstacle maps to passes.
+    #[test]
+    fn a_shape_parry_cannot_query_is_rejected_not_taken_as_colliding() {
+        let voxels = SharedShape::voxels(
+            Vector3::repeat(1.0),
+            &[parry3d::math::Point::<i32>::new(0, 0, 0)],
+        );
+        assert!(matches!(
+            check_supported(&Isometry3::identity(), voxels.as_ref(), "voxels"),
+            Err(BodyError::Unsupported("voxels"))
+        ));
+        let rot = crate::geometry::IDENTITY_ROTATION;
+        for o in [
+            Obstacle::Cylinder {
+                center: [0.0; 3],
+                radius: 1.0,
+                height: 2.0,
+                rotation: rot,
+            },
+            Obstacle::Convex {
+                points: vec![
+                    [0.0, 0.0, 0.0],
+                    [1.0, 0.0, 0.0],
+                    [0.0, 1.0, 0.0],
+                    [0.0, 0.0, 1.0],
+                ],
+            },
+            Obstacle::Mesh {
+                vertices: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                triangles: vec![[0, 1, 2]],
+            },
+        ] {
+            assert!(Body::from_obstacle(&o).is_ok(), "{o:?}");
+        }
+    }
 
     fn pt() -> impl Strategy<Value = Point3> {
         (-5.0..5.0f64, -5.0..5.0f64, -5.0..5.0f64).prop_map(|(x, y, z)| Point3::new(x, y, z))

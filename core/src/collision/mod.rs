@@ -1,8 +1,8 @@
 //! Collision: is a configuration valid, how far is the arm from the obstacles, and is a
 //! motion valid, certified. The only module that names parry3d types.
 //!
-//! The arm is the robot's chain of capsules (see [`crate::robot`]); obstacles are the
-//! scene's [`Obstacle`]s, converted once into parry3d shapes (or analytic balls and
+//! The arm is the robot's chain of capsules (see [`crate::robot`]); obstacles are
+//! [`Obstacle`]s of [`crate::geometry`], converted once into parry3d shapes (or analytic balls and
 //! half-spaces). A configuration is *valid* when every capsule, inflated by the safety
 //! `margin`, stays clear of every obstacle. Self-collision is not modelled (as in the
 //! paper); joint limits are the caller's concern ([`crate::robot::Robot::check_joints`]).
@@ -18,11 +18,17 @@ pub mod motion;
 
 pub use motion::MotionStats;
 
+use crate::geometry::{Obstacle, ObstacleError};
 use crate::math::{MAX_DOF, Point3, Real};
 use crate::robot::Robot;
 use crate::robot::fk::Origins;
-use crate::scene::{Obstacle, ObstacleError};
 use body::{Body, segment_aabb};
+
+/// Version of the collision model: what [`CollisionChecker`] answers for a configuration
+/// or motion (the arm's capsules, the obstacle bodies, the distance and certification
+/// rules). Bump it with any change that can turn an answer; stored roadmaps record it
+/// ([`crate::roadmap::storage`]) and one written under another version is not trusted.
+pub const MODEL_VERSION: u32 = 1;
 
 /// Why a collision world could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -43,8 +49,17 @@ pub enum CollisionError {
         /// Why.
         reason: String,
     },
+    /// parry3d has no query for this shape against the arm's segments or capsules
+    /// (`Unsupported`): rejected up front rather than taken as colliding at query time.
+    #[error("obstacles[{index}]: parry3d cannot query this shape against the arm ({shape})")]
+    Unsupported {
+        /// Index in the obstacle list.
+        index: usize,
+        /// The shape kind.
+        shape: &'static str,
+    },
     /// The margin is negative or not finite.
-    #[error("margin must be a finite number >= 0, got {0}")]
+    #[error("margin must be a finite number >= 0, got {}", crate::math::Short(*.0))]
     Margin(Real),
 }
 
@@ -88,20 +103,44 @@ impl CollisionChecker {
     /// assert!(!c.is_valid(&[0.0, 0.2, -2.0, -1.0, 0.0])); // reaching down through the floor
     /// ```
     pub fn new(robot: Robot, obstacles: &[Obstacle], margin: Real) -> Result<Self, CollisionError> {
+        let canonical = obstacles
+            .iter()
+            .enumerate()
+            .map(|(index, o)| {
+                o.validate()
+                    .map_err(|source| CollisionError::Obstacle { index, source })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Self::from_canonical(robot, &canonical, margin)
+    }
+
+    /// [`Self::new`] for obstacles already validated into canonical form
+    /// ([`Obstacle::validate`]), as a [`crate::scene::Scene`] holds them: not validated
+    /// again.
+    ///
+    /// # Errors
+    /// [`CollisionError::Shape`] and [`CollisionError::Unsupported`] naming the obstacle,
+    /// or a bad margin.
+    pub(crate) fn from_canonical(
+        robot: Robot,
+        obstacles: &[Obstacle],
+        margin: Real,
+    ) -> Result<Self, CollisionError> {
         if !margin.is_finite() || margin < 0.0 {
             return Err(CollisionError::Margin(margin));
         }
         let mut bodies = Vec::with_capacity(obstacles.len());
         for (index, o) in obstacles.iter().enumerate() {
-            let o = o
-                .validate()
-                .map_err(|source| CollisionError::Obstacle { index, source })?;
-            let body = Body::from_obstacle(&o).map_err(|e| CollisionError::Shape {
-                index,
-                reason: match e {
-                    body::BodyError::Hull => "the convex hull could not be computed".into(),
-                    body::BodyError::Mesh(m) => format!("invalid mesh: {m}"),
+            let body = Body::from_obstacle(o).map_err(|e| match e {
+                body::BodyError::Hull => CollisionError::Shape {
+                    index,
+                    reason: "the convex hull could not be computed".into(),
                 },
+                body::BodyError::Mesh(m) => CollisionError::Shape {
+                    index,
+                    reason: format!("invalid mesh: {m}"),
+                },
+                body::BodyError::Unsupported(shape) => CollisionError::Unsupported { index, shape },
             })?;
             bodies.push(body);
         }
@@ -207,7 +246,7 @@ impl CollisionChecker {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::IDENTITY_ROTATION;
+    use crate::geometry::IDENTITY_ROTATION;
 
     fn boxed(center: [Real; 3], size: [Real; 3]) -> Obstacle {
         Obstacle::Box {

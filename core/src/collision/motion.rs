@@ -1,4 +1,4 @@
-//! Certified motion validity (DESIGN 1.4).
+//! Certified motion validity (docs/design.md, Corrections to the paper).
 //!
 //! The motion from `q_a` to `q_b` is the linear joint interpolation `q(s) = q_a + s dq`,
 //! `s` in `[0, 1]`. Along it, a point of segment `i` moves at most
@@ -111,8 +111,8 @@ impl CollisionChecker {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::{IDENTITY_ROTATION, Obstacle};
     use crate::robot::Robot;
-    use crate::scene::{IDENTITY_ROTATION, Obstacle};
 
     #[test]
     fn wide_clearance_costs_two_evaluations() {

@@ -1,24 +1,29 @@
 //! Queries on a prepared roadmap: connect start and goal, read the path from the tables,
-//! then optimise, shortcut, refine and re-verify it (paper 5.1-5.3, DESIGN 1.9-1.11).
+//! then optimise, shortcut, refine and re-verify it (docs/design.md, Method).
 //!
 //! [`Prepared`] holds a scene's collision checker, roadmap and a k-d tree over the
 //! roadmap's points; it is immutable and `Sync`, so any number of threads query it at once.
 //! [`Prepared::plan`] never fails: every outcome, including invalid endpoints and "no
 //! path", is a [`PlanOutcome`].
 
+mod connection;
+mod endpoints;
 mod optimise;
-mod query;
+mod outcome;
 mod refine;
 mod rrt;
-mod status;
+mod staging;
 
-pub use query::{FirstPart, PlanRest};
-pub use status::{EndpointError, Method, Path, PlanOutcome, PlanStats, PlanStatus, Timing};
+pub use outcome::{EndpointError, Method, Path, PlanOutcome, PlanStats, PlanStatus, Timing};
+pub use staging::{FirstPart, PlanRest};
+
+use std::sync::Arc;
 
 use crate::collision::{CollisionChecker, CollisionError};
+use crate::defaults;
 use crate::math::Real;
 use crate::roadmap::{self, BuildError, Roadmap};
-use crate::robot::ik::{Elbow, PiArm, Shoulder};
+use crate::robot::ik::{Elbow, Shoulder, Solver};
 use crate::scene::Scene;
 use crate::spatial::PointIndex;
 use crate::termination::Termination;
@@ -54,9 +59,7 @@ impl Endpoint {
     }
 }
 
-/// Smallest refining step (radians) the planner subdivides to: a path of joint length
-/// `L` gets at most about `L / MIN_STEP` waypoints, whatever [`PlanOptions::step`] says.
-pub const MIN_STEP: Real = 0.01;
+pub use crate::defaults::MIN_STEP;
 
 /// Query options; defaults per field.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,13 +91,13 @@ impl Default for PlanOptions {
     fn default() -> Self {
         Self {
             optimize: true,
-            step: 0.8,
+            step: defaults::PLAN_STEP,
             weights: None,
-            goal_weight: 0.1,
-            seed: 1,
-            neighbours: 8,
+            goal_weight: defaults::GOAL_WEIGHT,
+            seed: defaults::PLAN_SEED,
+            neighbours: defaults::NEIGHBOURS,
             local_planner: true,
-            local_iterations: 4_000,
+            local_iterations: defaults::LOCAL_ITERATIONS,
         }
     }
 }
@@ -116,12 +119,14 @@ pub enum PrepareError {
 /// A scene ready for queries.
 pub struct Prepared {
     scene: Scene,
-    checker: CollisionChecker,
+    /// The scene's own checker (shared with the scene, built once).
+    checker: Arc<CollisionChecker>,
     roadmap: Roadmap,
     index: PointIndex,
     /// Nodes of point `p`: `first_node[p]..first_node[p + 1]` (nodes are point-major).
     first_node: Vec<u32>,
-    pi: Option<PiArm>,
+    /// The robot's IK (analytic where the arm has one).
+    solver: Solver,
 }
 
 impl std::fmt::Debug for Prepared {
@@ -134,7 +139,8 @@ impl std::fmt::Debug for Prepared {
 }
 
 impl Prepared {
-    /// Builds the scene's roadmap.
+    /// Builds the scene's roadmap, with the scene's collision world (built now unless the
+    /// scene already holds it).
     ///
     /// # Errors
     /// [`PrepareError`].
@@ -158,7 +164,7 @@ impl Prepared {
 
     fn assemble(
         scene: Scene,
-        checker: CollisionChecker,
+        checker: Arc<CollisionChecker>,
         roadmap: Roadmap,
     ) -> Result<Self, PrepareError> {
         let points = roadmap.points();
@@ -181,14 +187,14 @@ impl Prepared {
             }
         }
         let index = PointIndex::new(&with_nodes, ids);
-        let pi = PiArm::from_robot(scene.robot());
+        let solver = Solver::new(scene.robot());
         Ok(Self {
             scene,
             checker,
             roadmap,
             index,
             first_node,
-            pi,
+            solver,
         })
     }
 
@@ -224,7 +230,7 @@ impl Prepared {
         options: &PlanOptions,
         term: &Termination,
     ) -> PlanOutcome {
-        query::plan(self, start, goal, options, term)
+        staging::plan(self, start, goal, options, term)
     }
 
     /// The first part of [`Self::plan`], for callers that run cheap work where they are
@@ -246,7 +252,7 @@ impl Prepared {
         term: &Termination,
         budget: &Termination,
     ) -> FirstPart {
-        query::first(self, start, goal, options, term, Some(budget))
+        staging::first(self, start, goal, options, term, Some(budget))
     }
 
     fn nodes_of_point(&self, p: usize) -> std::ops::Range<usize> {

@@ -1,4 +1,4 @@
-//! Path point optimisation (paper 5.2, DESIGN 1.10): re-solve every interior waypoint by
+//! Path point optimisation (docs/design.md, Method): re-solve every interior waypoint by
 //! IK and choose among each point's solutions, by a dynamic program over the whole path
 //! (Viterbi), the sequence minimising the weighted adjacent joint differences (`e1`) plus
 //! the weighted difference to the goal configuration (`e2`).
@@ -11,19 +11,14 @@
 
 use super::{PlanOptions, PlanStats, Prepared};
 use crate::math::{Point3, Real};
-use crate::robot::ik::Branch;
+use crate::robot::ik::{Branch, phi_grid};
 use crate::robot::{Joints, max_joint_step};
 use std::collections::HashSet;
-use std::f64::consts::{PI, TAU};
 
-/// Uniform approach angles tried per waypoint.
-const UNIFORM_PHI: usize = 8;
-/// Approach-angle offsets tried around the waypoint's own.
-const LOCAL_PHI: [Real; 4] = [-0.3, -0.15, 0.15, 0.3];
-/// Re-runs of the program after forbidding transitions.
-const MAX_ROUNDS: usize = 6;
-/// Largest per-joint difference allowed for a new transition.
-const MAX_TRANSITION_STEP: Real = PI;
+use crate::defaults::{
+    OPTIMISE_LOCAL_PHI as LOCAL_PHI, OPTIMISE_MAX_TRANSITION_STEP as MAX_TRANSITION_STEP,
+    OPTIMISE_PHI_GRID as UNIFORM_PHI, OPTIMISE_ROUNDS as MAX_ROUNDS,
+};
 
 /// Re-solves the interior waypoints of `path` in place (paper's arm family only; other
 /// arms keep their waypoints).
@@ -33,7 +28,9 @@ pub(super) fn resolve_path_points(
     options: &PlanOptions,
     stats: &mut PlanStats,
 ) {
-    let Some(ik) = &prep.pi else { return };
+    let Some(ik) = prep.solver.analytic() else {
+        return;
+    };
     let n = path.len();
     if n <= 2 {
         return;
@@ -56,9 +53,7 @@ pub(super) fn resolve_path_points(
         if i > 0 && i + 1 < n {
             let p: Point3 = robot.end_effector(q);
             let (phi0, b0) = ik.classify(q);
-            let phis = (0..UNIFORM_PHI)
-                .map(|k| -PI + TAU * k as Real / UNIFORM_PHI as Real)
-                .chain(LOCAL_PHI.iter().map(|d| phi0 + d));
+            let phis = phi_grid(UNIFORM_PHI).chain(LOCAL_PHI.iter().map(|d| phi0 + d));
             for phi in phis {
                 for elbow in [b0.elbow, flip(b0.elbow)] {
                     let branch = Branch {

@@ -1,4 +1,4 @@
-//! Path refining (paper 5.3, DESIGN 1.11): shortcutting, straightening by IK at
+//! Path refining (docs/design.md, Method): shortcutting, straightening by IK at
 //! intermediate points, then subdividing steps larger than `step`.
 //!
 //! Shortcutting replaces a sub-path by the direct motion between its ends when that motion
@@ -19,10 +19,8 @@ use crate::robot::{Joints, max_joint_step};
 use crate::termination::Termination;
 use rand::{RngExt, SeedableRng};
 
-/// Joint step (radians) the path is subdivided to before shortcutting, so shortcuts can
-/// start and end inside the original segments (measured on the paper scene: hard-pair
-/// paths 3% shorter than shortcutting between the original waypoints only).
-pub(super) const SHORTCUT_DENSITY: Real = 0.5;
+pub(super) use crate::defaults::SHORTCUT_DENSITY;
+use crate::defaults::{STRAIGHT_ENOUGH, STRAIGHTEN_DEPTH};
 
 /// Slack (relative) when comparing trace lengths, against integration noise.
 const TRACE_SLACK: Real = 1e-9;
@@ -86,11 +84,6 @@ pub(super) fn shortcut(
     }
 }
 
-/// Depth of the midpoint recursion of [`straighten`] (up to `2^depth` pieces a segment).
-const STRAIGHTEN_DEPTH: usize = 4;
-/// A segment whose trace is within this factor of its chord is left as it is.
-const STRAIGHT_ENOUGH: Real = 1.01;
-
 /// Pulls the end-effector trace towards the chords between waypoints (the paper's
 /// refining by IK at intermediate points; paper's arm family only): a segment whose trace is
 /// longer than its chord gets the IK solution at the chord's midpoint (approach angle and
@@ -102,7 +95,7 @@ pub(super) fn straighten(
     stats: &mut PlanStats,
     term: &Termination,
 ) {
-    if prep.pi.is_none() || path.len() < 2 {
+    if prep.solver.analytic().is_none() || path.len() < 2 {
         return;
     }
     let mut out = Vec::with_capacity(path.len() * 2);
@@ -129,7 +122,7 @@ fn bisect(
     out: &mut Vec<Joints>,
 ) {
     let robot = prep.checker.robot();
-    let ik = prep.pi.as_ref().expect("checked by straighten");
+    let ik = prep.solver.analytic().expect("checked by straighten");
     let (pa, pb) = (robot.end_effector(a), robot.end_effector(b));
     let chord = (pb - pa).norm();
     let (phi_a, br_a) = ik.classify(a);

@@ -7,8 +7,7 @@ use crate::robot::{Joints, joint_distance, max_joint_step};
 use crate::termination::Termination;
 use rand::{RngExt, SeedableRng};
 
-/// Largest per-joint change of one extension.
-const EXTEND_STEP: Real = 0.5;
+use crate::defaults::RRT_EXTEND_STEP as EXTEND_STEP;
 
 pub(super) struct RrtResult {
     pub path: Option<Vec<Joints>>,

@@ -1,4 +1,4 @@
-//! IK continuation on sheets (DESIGN 2): give every Monte-Carlo point one configuration per
+//! IK continuation on sheets (docs/design.md, Method): give every Monte-Carlo point one configuration per
 //! sheet such that Delaunay neighbours on a sheet carry compatible joints.
 //!
 //! The Delaunay graph is visited breadth-first (restarting in every unvisited component, in
@@ -17,7 +17,7 @@
 
 use crate::collision::CollisionChecker;
 use crate::math::{Point3, Real};
-use crate::robot::ik::{Branch, DlsParams, Elbow, PiArm, Shoulder, solve_position_near_posture};
+use crate::robot::ik::{Branch, Constraints, Elbow, PiArm, Shoulder, Solver};
 use crate::robot::{Joints, joint_distance};
 use crate::sampling::Samples;
 use rayon::prelude::*;
@@ -87,29 +87,33 @@ pub(crate) fn continue_on_sheets(
     sheets: usize,
     phi_grid: usize,
 ) -> Labels {
-    match PiArm::from_robot(checker.robot()) {
-        Some(ik) => analytic(checker, &ik, samples, adjacency, sheets, phi_grid),
+    let solver = Solver::new(checker.robot());
+    match solver.analytic() {
+        Some(ik) => analytic(checker, &solver, ik, samples, adjacency, sheets, phi_grid),
         None => (0..sheets)
-            .map(|s| numeric(checker, samples, adjacency, s % samples.len().max(1)))
+            .map(|s| {
+                numeric(
+                    checker,
+                    &solver,
+                    samples,
+                    adjacency,
+                    s % samples.len().max(1),
+                )
+            })
             .collect(),
     }
 }
 
-/// The wrist roll given to analytic candidates: 0 brought into its limits.
-fn wrist_roll(checker: &CollisionChecker) -> Real {
-    let j = &checker.robot().joints()[4];
-    0.0f64.clamp(j.min, j.max)
-}
-
 fn analytic(
     checker: &CollisionChecker,
+    solver: &Solver,
     ik: &PiArm,
     samples: &Samples,
     adjacency: &Adjacency,
     sheets: usize,
     phi_grid: usize,
 ) -> Labels {
-    let q5 = wrist_roll(checker);
+    let q5 = solver.default_roll();
     // Collision-free candidates per point, tagged with their sheet; the sampled
     // configuration (its roll replaced: t5 moves nothing) comes first.
     let candidates: Vec<Vec<(Joints, u8)>> = (0..samples.len())
@@ -121,10 +125,14 @@ fn analytic(
             let (_, branch) = ik.classify(&sampled);
             out.push((sampled, sheet_of(branch, sheets) as u8));
             let mut sols = Vec::with_capacity(phi_grid * 4);
-            ik.solutions(Point3::from(samples.points[p]), phi_grid, q5, &mut sols);
+            let point = Point3::from(samples.points[p]);
+            let none = Constraints::default();
+            let _ = solver.solutions(point, &none, phi_grid, [], &mut sols);
             for s in sols {
-                if checker.is_valid(&s.q) {
-                    out.push((s.q, sheet_of(s.branch, sheets) as u8));
+                if let Some(branch) = s.branch
+                    && checker.is_valid(&s.q)
+                {
+                    out.push((s.q, sheet_of(branch, sheets) as u8));
                 }
             }
             out
@@ -145,17 +153,15 @@ fn analytic(
         .collect()
 }
 
-/// Labelled neighbours used as numerical IK seeds.
-const NUMERIC_SEEDS: usize = 3;
+use crate::defaults::NUMERIC_SEEDS;
 
 fn numeric(
     checker: &CollisionChecker,
+    solver: &Solver,
     samples: &Samples,
     adjacency: &Adjacency,
     posture_sample: usize,
 ) -> Vec<Option<Joints>> {
-    let robot = checker.robot();
-    let params = DlsParams::default();
     let posture = Joints::from_slice(samples.config(posture_sample));
     bfs(samples.len(), adjacency, |p, labelled: &[&Joints]| {
         let target = Point3::from(samples.points[p]);
@@ -166,7 +172,8 @@ fn numeric(
             labelled.iter().take(NUMERIC_SEEDS).map(|q| **q).collect()
         };
         let solved = seeds.into_iter().filter_map(|seed| {
-            solve_position_near_posture(robot, target, &seed, &posture, &params)
+            solver
+                .solve_near_posture(target, &seed, &posture)
                 .ok()
                 .filter(|q| checker.is_valid(q))
         });

@@ -1,5 +1,5 @@
 //! The prepared roadmap: Monte-Carlo points, their configurations on IK sheets, the kept
-//! edges and the all-pairs tables (DESIGN 1.5-1.8 and 2).
+//! edges and the all-pairs tables (docs/design.md, Method and Corrections to the paper).
 //!
 //! Graph nodes are `(point, sheet)` pairs: each end-effector point carries up to `sheets`
 //! configurations, one per IK sheet (default two: elbow up and elbow down), chosen by IK

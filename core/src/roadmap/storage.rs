@@ -7,15 +7,18 @@
 //! 8       4     format version (u32)
 //! 12      32    scene hash
 //! 44      4     dof            48  4  points      52  4  nodes     56  4  edges
-//! 60      4     next-hop width (2 or 4 bytes)
-//! 64      8     payload length (u64)
-//! 72      8     payload checksum (xxh3-64 of the payload)
-//! 80      8     header checksum (xxh3-64 of bytes 0..80)
-//! 88      ...   payload: stats (fixed 18 x 8 bytes), points f64 x 3, node points u32,
+//! 60      4     next-hop width (2 or 4 bytes, [`NextHop::entry_bytes`] of the node count)
+//! 64      4     collision-model version ([`crate::collision::MODEL_VERSION`])
+//! 68      4     reserved (0)
+//! 72      8     payload length (u64)
+//! 80      8     payload checksum (xxh3-64 of the payload)
+//! 88      8     header checksum (xxh3-64 of bytes 0..88)
+//! 96      ...   payload: stats (fixed 18 x 8 bytes), points f64 x 3, node points u32,
 //!               node configs f64 x dof, edges (u32, u32, f32), node sheets u8 (padded
 //!               to 8), distances f32 x nodes^2, next hops u16/u32 x nodes^2 (padded)
 //! ```
-//! A file that is truncated, corrupt (either checksum), of another format version or
+//! A file that is truncated, corrupt (either checksum), of another format version, of
+//! another collision-model version (its edges were certified by another checker) or of
 //! another scene is a typed [`StorageError`], never a panic. Writes go to a temporary file
 //! in the same directory, are synced, then renamed over the target ([`save_atomic`]).
 
@@ -29,8 +32,8 @@ use xxhash_rust::xxh3::{Xxh3, xxh3_64};
 /// File magic.
 pub const MAGIC: [u8; 8] = *b"ARMPLAN\0";
 /// Current format version; any other is rejected.
-pub const FORMAT_VERSION: u32 = 1;
-const HEADER_LEN: usize = 88;
+pub const FORMAT_VERSION: u32 = 2;
+const HEADER_LEN: usize = 96;
 /// Bytes read per `read_exact` call when loading arrays.
 const READ_CHUNK_BYTES: usize = 16 << 20;
 const STATS_WORDS: usize = 18;
@@ -49,6 +52,15 @@ pub enum StorageError {
     /// Written by another format version.
     #[error("format version {found}, expected {FORMAT_VERSION}")]
     Version {
+        /// Version in the file.
+        found: u32,
+    },
+    /// Written under another collision model: its certified edges are not trusted.
+    #[error(
+        "collision-model version {found}, expected {}",
+        crate::collision::MODEL_VERSION
+    )]
+    CollisionModel {
         /// Version in the file.
         found: u32,
     },
@@ -90,6 +102,8 @@ pub fn write(roadmap: &Roadmap, hash: &[u8; 32], w: &mut impl Write) -> io::Resu
     ] {
         header.extend_from_slice(&(v as u32).to_le_bytes());
     }
+    header.extend_from_slice(&crate::collision::MODEL_VERSION.to_le_bytes());
+    header.extend_from_slice(&0u32.to_le_bytes());
     header.extend_from_slice(&payload_len.to_le_bytes());
     header.extend_from_slice(&hasher.digest().to_le_bytes());
     let hc = xxh3_64(&header);
@@ -243,8 +257,12 @@ pub fn read(
     if version != FORMAT_VERSION {
         return Err(StorageError::Version { found: version });
     }
-    if xxh3_64(&header[..80]) != u64_at(80) {
+    if xxh3_64(&header[..88]) != u64_at(88) {
         return Err(StorageError::Checksum("header"));
+    }
+    let model = u32_at(64);
+    if model != crate::collision::MODEL_VERSION {
+        return Err(StorageError::CollisionModel { found: model });
     }
     let mut hash = [0u8; 32];
     hash.copy_from_slice(&header[12..44]);
@@ -265,8 +283,7 @@ pub fn read(
     if nodes > MAX_NODES || points > MAX_NODES || edges > MAX_NODES * 64 {
         return Err(corrupt("counts out of range"));
     }
-    let expected_width = if nodes < u16::MAX as usize { 2 } else { 4 };
-    if width != expected_width {
+    if width != NextHop::entry_bytes(nodes) {
         return Err(corrupt("next-hop width does not match the node count"));
     }
     let n2 = nodes * nodes;
@@ -280,7 +297,7 @@ pub fn read(
         + n2 * 4
         + n2 * width
         + pad8(n2 * width);
-    if payload_len as u64 != u64_at(64) {
+    if payload_len as u64 != u64_at(72) {
         return Err(corrupt("payload length does not match the counts"));
     }
     let mut hr = Hashing {
@@ -310,7 +327,7 @@ pub fn read(
     if hr.inner.read(&mut extra)? != 0 {
         return Err(StorageError::Truncated);
     }
-    if digest != u64_at(72) {
+    if digest != u64_at(80) {
         return Err(StorageError::Checksum("payload"));
     }
     let points_vec: Vec<[Real; 3]> = point_values

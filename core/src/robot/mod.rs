@@ -13,7 +13,7 @@
 pub mod fk;
 pub mod ik;
 
-use crate::math::{MAX_DOF, Real};
+use crate::math::{MAX_DOF, Real, Short};
 use std::f64::consts::PI;
 
 /// Which Denavit-Hartenberg convention a table is written in.
@@ -90,7 +90,7 @@ pub enum RobotError {
         field: String,
     },
     /// A number outside the accepted range.
-    #[error("{field} = {value} is outside the accepted range [{low}, {high}]")]
+    #[error("{field} = {} is outside the accepted range [{}, {}]", Short(*value), Short(*low), Short(*high))]
     OutOfRange {
         /// The field at fault.
         field: String,
@@ -102,7 +102,7 @@ pub enum RobotError {
         high: Real,
     },
     /// `min > max`.
-    #[error("joints[{joint}]: min {min} is greater than max {max}")]
+    #[error("joints[{joint}]: min {} is greater than max {}", Short(*min), Short(*max))]
     LimitsInverted {
         /// Joint index.
         joint: usize,
@@ -139,7 +139,7 @@ pub enum JointsError {
         index: usize,
     },
     /// An entry outside the joint limits.
-    #[error("joint {index} = {value} is outside its limits [{min}, {max}]")]
+    #[error("joint {index} = {} is outside its limits [{}, {}]", Short(*value), Short(*min), Short(*max))]
     OutOfLimits {
         /// Index of the entry.
         index: usize,
@@ -354,7 +354,8 @@ impl Robot {
         Ok(robot)
     }
 
-    /// The paper's 5-DOF arm (Pi et al., Tables 1 and 2; cm): modified DH
+    /// The paper's 5-DOF arm (Pi, Zhang, Zhang, Li and Yu, "Research on robot manipulator path planning based
+    /// on Delaunay map", Tables 1 and 2; cm): modified DH
     /// `1:(0,0,L1) 2:(pi/2,0,0) 3:(0,L2,0) 4:(0,L3,0) 5:(-pi/2,0,L4)` with
     /// `L1 = 10.3, L2 = 10.3, L3 = 12.7, L4 = 11.5`, link radius 1.0 cm, and limits
     /// `t1 [-pi,pi], t2 [0,pi], t3 [-pi,pi], t4 [-3pi/2, pi/2], t5 [-pi,pi]`.

@@ -17,9 +17,10 @@
 //! then `samples seed` (u64), `margin` (f64), `sheets phi_grid` (u64), `max_edge_step`
 //! (f64), engine (u8).
 
-use super::{Obstacle, Scene};
+use crate::geometry::Obstacle;
 use crate::math::Real;
-use crate::robot::Convention;
+use crate::roadmap::RoadmapParams;
+use crate::robot::{Convention, Robot};
 
 /// Bumped whenever the roadmap build changes what it produces for the same scene.
 pub const ALGORITHM_VERSION: u32 = 1;
@@ -146,11 +147,10 @@ fn encode_obstacle(o: &Obstacle) -> Vec<u8> {
 }
 
 /// The canonical hash of a validated scene (see the module documentation).
-pub(crate) fn scene_hash(scene: &Scene) -> SceneHash {
+pub(crate) fn scene_hash(robot: &Robot, obstacles: &[Obstacle], p: &RoadmapParams) -> SceneHash {
     let mut e = Enc(Vec::with_capacity(1024));
     e.0.extend_from_slice(b"armplan-scene\0");
     e.u32(ALGORITHM_VERSION);
-    let robot = &scene.robot;
     e.b(match robot.convention() {
         Convention::Modified => 0,
         Convention::Standard => 1,
@@ -160,13 +160,12 @@ pub(crate) fn scene_hash(scene: &Scene) -> SceneHash {
         e.fs(&[j.alpha, j.a, j.d, j.theta_offset, j.min, j.max]);
     }
     e.fs(robot.link_radii());
-    let mut obstacles: Vec<Vec<u8>> = scene.obstacles.iter().map(encode_obstacle).collect();
+    let mut obstacles: Vec<Vec<u8>> = obstacles.iter().map(encode_obstacle).collect();
     obstacles.sort_unstable();
     e.u32(obstacles.len() as u32);
     for o in &obstacles {
         e.0.extend_from_slice(o);
     }
-    let p = &scene.params;
     e.u(p.samples as u64);
     e.u(p.seed);
     e.f(p.margin);
@@ -179,9 +178,9 @@ pub(crate) fn scene_hash(scene: &Scene) -> SceneHash {
 
 #[cfg(test)]
 mod tests {
-    use crate::roadmap::RoadmapParams;
-    use crate::robot::Robot;
-    use crate::scene::{IDENTITY_ROTATION, Obstacle, Scene};
+    use super::*;
+    use crate::geometry::IDENTITY_ROTATION;
+    use crate::scene::Scene;
 
     fn scene(obstacles: Vec<Obstacle>, params: RoadmapParams) -> Scene {
         Scene::new(Robot::pi_5dof(), obstacles, params).unwrap()

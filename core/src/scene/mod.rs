@@ -2,25 +2,33 @@
 //! prepared roadmap.
 
 mod hash;
-mod obstacle;
 
-pub use hash::{ALGORITHM_VERSION, SceneHash};
-pub use obstacle::{
+use std::sync::{Arc, OnceLock};
+
+pub use crate::geometry::{
     IDENTITY_ROTATION, MAX_COORDINATE, MAX_MESH_TRIANGLES, MAX_MESH_VERTICES, Obstacle,
-    ObstacleError,
+    ObstacleError, PAPER_BOX_CENTER, paper_box,
 };
+pub use hash::{ALGORITHM_VERSION, SceneHash};
 
 use crate::collision::{CollisionChecker, CollisionError};
 use crate::roadmap::{ParamsError, RoadmapParams};
 use crate::robot::Robot;
 
 /// A validated scene: what a prepared roadmap is built from and keyed by.
+///
+/// Cheap to clone (the collision world is shared). Validation ([`Scene::new`]) checks
+/// everything but parry3d's acceptance of hulls and meshes and computes the hash;
+/// [`Scene::checker`] builds the collision world once, on first use, and every clone of
+/// the scene (and every [`crate::planner::Prepared`] made from it) shares that one world.
+/// So a caller that only needs the hash (a cache look-up) never pays for the world.
 #[derive(Clone, Debug)]
 pub struct Scene {
     robot: Robot,
     obstacles: Vec<Obstacle>,
     params: RoadmapParams,
     hash: SceneHash,
+    checker: Arc<OnceLock<Result<Arc<CollisionChecker>, CollisionError>>>,
 }
 
 /// Why a scene was rejected.
@@ -69,13 +77,28 @@ impl Scene {
                     .map_err(|source| SceneError::Obstacle { index, source })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let mut scene = Self {
+        let hash = hash::scene_hash(&robot, &obstacles, &params);
+        Ok(Self {
             robot,
             obstacles,
             params,
-            hash: SceneHash([0; 32]),
-        };
-        scene.hash = hash::scene_hash(&scene);
+            hash,
+            checker: Arc::default(),
+        })
+    }
+
+    /// [`Scene::new`], then [`Scene::checker`]: a scene whose collision world is built and
+    /// accepted (parry3d's hull and mesh checks included).
+    ///
+    /// # Errors
+    /// As [`Scene::new`], and [`SceneError::Collision`] if parry3d rejects a shape.
+    pub fn checked(
+        robot: Robot,
+        obstacles: Vec<Obstacle>,
+        params: RoadmapParams,
+    ) -> Result<Self, SceneError> {
+        let scene = Self::new(robot, obstacles, params)?;
+        scene.checker()?;
         Ok(scene)
     }
 
@@ -99,12 +122,31 @@ impl Scene {
         self.hash
     }
 
-    /// The collision checker of this scene (robot, obstacles, margin).
+    /// The collision checker of this scene (robot, obstacles, margin): built on the first
+    /// call (by any clone of the scene), then shared; later calls cost an `Arc` clone.
     ///
     /// # Errors
-    /// [`CollisionError`] if parry3d rejects a shape.
-    pub fn checker(&self) -> Result<CollisionChecker, CollisionError> {
-        CollisionChecker::new(self.robot.clone(), &self.obstacles, self.params.margin)
+    /// [`CollisionError`] if parry3d rejects a shape (the same error on every call).
+    ///
+    /// # Complexity
+    /// First call: the parry3d world, `O(triangles log triangles)` for meshes and
+    /// `O(points log points)` for hulls. Later calls `O(1)`.
+    pub fn checker(&self) -> Result<Arc<CollisionChecker>, CollisionError> {
+        self.checker
+            .get_or_init(|| {
+                CollisionChecker::from_canonical(
+                    self.robot.clone(),
+                    &self.obstacles,
+                    self.params.margin,
+                )
+                .map(Arc::new)
+            })
+            .clone()
+    }
+
+    /// Whether the collision world has been built (by [`Scene::checker`]).
+    pub fn has_checker(&self) -> bool {
+        self.checker.get().is_some()
     }
 
     /// The paper's scene: `pi-5dof`, [`paper_box`], the given parameters.
@@ -113,20 +155,6 @@ impl Scene {
     }
 }
 
-/// The paper's obstacle: a 10 x 13 x 10 cm box, placed (the paper gives no position) so
-/// that it blocks the straight end-effector line from the paper's start (5, 10, 20) to its
-/// goal (0, 20, 0) while the start and goal configurations
-/// `(1.11, 1.23, -0.13, -4.07, 0)` and `(1.57, 1.02, -1.82, -1.82, 0)` stay clear of it.
-pub fn paper_box() -> Obstacle {
-    Obstacle::Box {
-        center: PAPER_BOX_CENTER,
-        size: [10.0, 13.0, 10.0],
-        rotation: IDENTITY_ROTATION,
-    }
-}
-
-/// Centre of [`paper_box`]: the box spans x in [1.5, 11.5], y in [9, 22], z in [4, 14].
-pub const PAPER_BOX_CENTER: [crate::math::Real; 3] = [6.5, 15.5, 9.0];
 /// The paper's start configuration (t5 = 0).
 pub const PAPER_START: [crate::math::Real; 5] = [1.11, 1.23, -0.13, -4.07, 0.0];
 /// The paper's goal configuration (t5 = 0).

@@ -1,6 +1,7 @@
 //! Queries on the paper scene: the paper's query on seeds 1..5, two seeded sets of random
-//! queries (uniform pairs, and hard pairs whose straight joint motion collides), invalid
-//! endpoints and deadlines. Every returned path is re-checked densely by the independent
+//! queries (uniform: independent uniformly drawn valid configurations, whatever their
+//! straight motion; hard: such pairs whose straight joint motion collides), invalid
+//! endpoints, null motions and deadlines. Every returned path is re-checked densely by the independent
 //! [`DenseChecker`].
 
 use crate::oracle::DenseChecker;
@@ -53,8 +54,8 @@ fn paper_query_is_found_on_seeds_1_to_5_and_passes_the_dense_check() {
                 &options,
                 &Termination::never(),
             );
-            assert_eq!(out.status, PlanStatus::Found, "seed {seed}");
-            let path = out.path.unwrap();
+            assert!(out.status.is_found(), "seed {seed}");
+            let path = out.path().unwrap().clone();
             let w = waypoints(&path);
             assert_eq!(w[0], PAPER_START.to_vec());
             assert_eq!(w[w.len() - 1], PAPER_GOAL.to_vec());
@@ -67,7 +68,7 @@ fn paper_query_is_found_on_seeds_1_to_5_and_passes_the_dense_check() {
             }
             eprintln!(
                 "paper query seed {seed} optimize {optimize}: {:?}, {} waypoints, {:.1} cm, {:.2} rad, {:.0} us",
-                out.method,
+                out.method(),
                 path.len(),
                 path.cartesian_length,
                 path.joint_length,
@@ -91,7 +92,18 @@ struct SetReport {
     post_us: Vec<f64>,
 }
 
-fn run_set(prep: &Prepared, hard: bool, n: usize, seed: u64) -> SetReport {
+/// A seeded set of random queries, named for what it holds.
+#[derive(Clone, Copy, PartialEq)]
+enum Set {
+    /// Independent uniformly drawn valid configurations (rejection sampling over the joint
+    /// box), no filter: what a client asking at random sends.
+    Uniform,
+    /// Uniform pairs whose straight joint motion collides: the roadmap must do the work.
+    Hard,
+}
+
+fn run_set(prep: &Prepared, set: Set, n: usize, seed: u64) -> SetReport {
+    let hard = set == Set::Hard;
     let oracle = dense(prep);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut r = SetReport {
@@ -107,7 +119,7 @@ fn run_set(prep: &Prepared, hard: bool, n: usize, seed: u64) -> SetReport {
     while r.total < n {
         let a = random_valid(prep, &mut rng);
         let b = random_valid(prep, &mut rng);
-        if hard == prep.checker().check_motion(&a, &b) {
+        if hard && prep.checker().check_motion(&a, &b) {
             continue;
         }
         r.total += 1;
@@ -124,7 +136,7 @@ fn run_set(prep: &Prepared, hard: bool, n: usize, seed: u64) -> SetReport {
         let t = Instant::now();
         let opt = prep.plan(&sa, &sb, &PlanOptions::default(), &Termination::never());
         let elapsed = t.elapsed().as_secs_f64() * 1e6;
-        if let Some(p) = &opt.path {
+        if let Some(p) = opt.path() {
             r.solved += 1;
             let w = waypoints(p);
             assert_eq!(w[0], a);
@@ -136,11 +148,11 @@ fn run_set(prep: &Prepared, hard: bool, n: usize, seed: u64) -> SetReport {
             r.post_us
                 .push(elapsed - opt.timing.table - opt.timing.connect);
         }
-        if let Some(p) = &raw.path {
+        if let Some(p) = raw.path() {
             raw_found += 1;
             assert!(oracle.path_valid(&waypoints(p), DENSE), "raw path collides");
         }
-        if let (Some(p), Some(q)) = (&raw.path, &opt.path) {
+        if let (Some(p), Some(q)) = (raw.path(), opt.path()) {
             both += 1;
             r.raw_len += p.cartesian_length;
             r.opt_len += q.cartesian_length;
@@ -169,17 +181,22 @@ fn run_set(prep: &Prepared, hard: bool, n: usize, seed: u64) -> SetReport {
     r
 }
 
+/// Measured (seed 1 roadmap, query seed 11): 200 of 200 uniform pairs solved, every one
+/// by the table path, mean Cartesian length 75.4 -> 59.1 cm after post-processing. The
+/// assertion is what the planner achieves, so a single lost query fails it.
 #[test]
-fn uniform_random_queries_succeed_99_percent_and_never_collide() {
-    let r = run_set(prepared(1), false, 200, 11);
-    assert!(r.solved * 100 >= r.total * 99, "{}/{}", r.solved, r.total);
+fn uniform_random_queries_are_all_solved_and_never_collide() {
+    let r = run_set(prepared(1), Set::Uniform, 200, 11);
+    assert_eq!(r.solved, r.total, "{}/{}", r.solved, r.total);
     assert!(r.opt_len <= r.raw_len);
 }
 
+/// Measured (seed 1 roadmap, query seed 12): 200 of 200 hard pairs solved, mean
+/// Cartesian length 106.1 -> 81.2 cm.
 #[test]
-fn hard_random_queries_succeed_99_percent_and_never_collide() {
-    let r = run_set(prepared(1), true, 200, 12);
-    assert!(r.solved * 100 >= r.total * 99, "{}/{}", r.solved, r.total);
+fn hard_random_queries_are_all_solved_and_never_collide() {
+    let r = run_set(prepared(1), Set::Hard, 200, 12);
+    assert_eq!(r.solved, r.total, "{}/{}", r.solved, r.total);
     assert!(r.opt_len <= r.raw_len);
 }
 
@@ -247,12 +264,12 @@ fn cartesian_goal_ends_exactly_at_the_chosen_ik_solution() {
         &PlanOptions::default(),
         &Termination::never(),
     );
-    assert_eq!(out.status, PlanStatus::Found);
-    let path = out.path.unwrap();
+    assert!(out.status.is_found());
+    let path = out.path().unwrap();
     let last = path.positions[path.len() - 1];
     let err = ((last[0] - 0.0).powi(2) + (last[1] - 20.0).powi(2) + last[2].powi(2)).sqrt();
     assert!(err < 1e-9, "{last:?}");
-    assert!(dense(prep).path_valid(&waypoints(&path), DENSE));
+    assert!(dense(prep).path_valid(&waypoints(path), DENSE));
 }
 
 #[test]
@@ -264,9 +281,14 @@ fn an_expired_deadline_gives_no_path_promptly() {
         &PlanOptions::default(),
         &Termination::after(std::time::Duration::ZERO),
     );
-    assert_eq!(out.status, PlanStatus::NoPath);
+    // The deadline passed in the roadmap stage: that is the last planner tried.
+    assert_eq!(
+        out.status,
+        PlanStatus::NoPath {
+            tried: Method::Roadmap
+        }
+    );
     assert!(out.stats.timed_out);
-    assert_ne!(out.method, Some(Method::Local));
 }
 
 /// `plan_first` + `PlanRest::finish` (how the service splits a plan between its runtime
@@ -319,8 +341,6 @@ fn the_first_part_and_its_rest_answer_as_plan_does() {
                 FirstPart::OverBudget => panic!("no budget to run out"),
             };
             assert_eq!(split.status, whole.status);
-            assert_eq!(split.method, whole.method);
-            assert_eq!(split.path, whole.path);
             assert_eq!(split.stats, whole.stats);
         }
     }
@@ -340,4 +360,110 @@ fn the_first_part_and_its_rest_answer_as_plan_does() {
         prep.plan_first(&hard.0, &hard.1, &PlanOptions::default(), &never, &spent),
         FirstPart::OverBudget
     ));
+}
+
+/// Issue 13.12: `start == goal` answers zero motion (it returned a 2.32 rad detour
+/// through a roadmap node with `optimize: false`), with and without optimisation.
+#[test]
+fn the_same_start_and_goal_answer_zero_motion() {
+    let prep = prepared(2);
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut queries = vec![PAPER_START.to_vec(), PAPER_GOAL.to_vec()];
+    queries.extend((0..8).map(|_| random_valid(prep, &mut rng)));
+    for q in queries {
+        for optimize in [false, true] {
+            let options = PlanOptions {
+                optimize,
+                ..Default::default()
+            };
+            let e = Endpoint::Joints(q.clone());
+            let out = prep.plan(&e, &e, &options, &Termination::never());
+            let path = out.path().expect("found");
+            assert!(path.len() <= 2, "{} waypoints", path.len());
+            assert!(waypoints(path).iter().all(|w| *w == q));
+            assert_eq!(path.joint_length, 0.0, "optimize {optimize}");
+            assert_eq!(path.cartesian_length, 0.0);
+            assert_eq!(out.method(), Some(Method::Direct));
+        }
+    }
+}
+
+/// Issue 13.12: a goal position equal to the start's own end point answers zero motion
+/// (it returned 1.34 rad of motion), also under the start's own approach angle and
+/// branch, and for a position start and goal that are the same point.
+#[test]
+fn a_goal_at_the_start_end_point_answers_zero_motion() {
+    use armplan_core::robot::ik::PiArm;
+    let prep = prepared(2);
+    let robot = prep.checker().robot();
+    let ik = PiArm::from_robot(robot).unwrap();
+    let q = PAPER_START.to_vec();
+    let p: [Real; 3] = robot.end_effector(&q).into();
+    let (phi, branch) = ik.classify(&q);
+    let start = Endpoint::Joints(q.clone());
+    let goals = [
+        Endpoint::position(p),
+        Endpoint::Position {
+            point: p,
+            phi: Some(phi),
+            elbow: Some(branch.elbow),
+            shoulder: Some(branch.shoulder),
+        },
+    ];
+    for optimize in [false, true] {
+        let options = PlanOptions {
+            optimize,
+            ..Default::default()
+        };
+        for goal in &goals {
+            for (s, g) in [(&start, goal), (goal, &start)] {
+                let out = prep.plan(s, g, &options, &Termination::never());
+                let path = out.path().expect("found");
+                assert!(path.len() <= 2);
+                assert!(waypoints(path).iter().all(|w| *w == q), "{goal:?}");
+                assert_eq!(path.joint_length, 0.0);
+            }
+        }
+        let e = Endpoint::position(p);
+        let out = prep.plan(&e, &e, &options, &Termination::never());
+        let path = out.path().expect("found");
+        assert!(path.len() <= 2);
+        assert_eq!(path.joint_length, 0.0);
+    }
+}
+
+/// Issue 13.11: a `no_path` names the last planner tried. With no roadmap candidates
+/// (`neighbours: 0`) and the local planner off, only the direct motion was tried (the
+/// service answered `method: local`, inferred from the time spent in that stage).
+#[test]
+fn no_path_names_the_last_planner_tried() {
+    let prep = prepared(2);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (a, b) = loop {
+        let (a, b) = (random_valid(prep, &mut rng), random_valid(prep, &mut rng));
+        if !prep.checker().check_motion(&a, &b) {
+            break (a, b);
+        }
+    };
+    let (s, g) = (Endpoint::Joints(a), Endpoint::Joints(b));
+    let off = PlanOptions {
+        neighbours: 0,
+        local_planner: false,
+        ..Default::default()
+    };
+    let out = prep.plan(&s, &g, &off, &Termination::never());
+    assert_eq!(
+        out.status,
+        PlanStatus::NoPath {
+            tried: Method::Direct
+        }
+    );
+    // A local planner with no iterations to run tried nothing either.
+    let none = PlanOptions {
+        local_iterations: 0,
+        local_planner: true,
+        ..off
+    };
+    let out = prep.plan(&s, &g, &none, &Termination::never());
+    assert_eq!(out.method(), Some(Method::Direct));
 }

@@ -108,8 +108,8 @@ fn builds_are_byte_identical_with_one_or_two_threads() {
     let (a, b) = (run(1), run(2));
     // The stats block holds wall times, which differ run to run, and so do the checksums
     // over them: compare everything else.
-    let timings = 88 + 12 * 8..88 + 18 * 8;
-    let checksums = 72..88;
+    let timings = 96 + 12 * 8..96 + 18 * 8;
+    let checksums = 80..96;
     assert_eq!(a.len(), b.len());
     let differ: Vec<usize> = (0..a.len())
         .filter(|&i| a[i] != b[i] && !timings.contains(&i) && !checksums.contains(&i))
@@ -188,7 +188,7 @@ fn storage_round_trips_bit_exactly_and_rejects_damage() {
     ));
     // Not a roadmap at all, and an empty file.
     assert!(matches!(
-        storage::read(&mut &b"hello world, this is not a roadmap file at all..............................................."[..], None),
+        storage::read(&mut &b"hello world, this is not a roadmap file at all......................................................."[..], None),
         Err(storage::StorageError::BadMagic)
     ));
     assert!(matches!(
@@ -204,10 +204,65 @@ fn storage_round_trips_bit_exactly_and_rejects_damage() {
 /// Recomputes both checksums so that a mutation reaches the structural validation.
 fn reseal(bytes: &mut [u8]) {
     use xxhash_rust::xxh3::xxh3_64;
-    let payload = xxh3_64(&bytes[88..]);
-    bytes[72..80].copy_from_slice(&payload.to_le_bytes());
-    let header = xxh3_64(&bytes[..80]);
-    bytes[80..88].copy_from_slice(&header.to_le_bytes());
+    let payload = xxh3_64(&bytes[96..]);
+    bytes[80..88].copy_from_slice(&payload.to_le_bytes());
+    let header = xxh3_64(&bytes[..88]);
+    bytes[88..96].copy_from_slice(&header.to_le_bytes());
+}
+
+/// Issue 13.7: a roadmap stored under another collision model is not trusted (its edges
+/// were certified by another checker), even with sound checksums.
+#[test]
+fn a_roadmap_of_another_collision_model_is_rejected() {
+    let scene = paper(6, 60);
+    let mut b = bytes(&scene, &build(&scene));
+    let other = armplan_core::collision::MODEL_VERSION + 1;
+    b[64..68].copy_from_slice(&other.to_le_bytes());
+    reseal(&mut b);
+    assert!(matches!(
+        storage::read(&mut b.as_slice(), Some(&scene.hash().0)),
+        Err(storage::StorageError::CollisionModel { found }) if found == other
+    ));
+}
+
+/// Issue 13.6: the writer stores `u16` next hops for up to 65,535 nodes
+/// (`NextHop::entry_bytes`); the reader expected them only below 65,535, so a
+/// 65,535-node roadmap was written and then refused as corrupt. A header declaring
+/// 65,535 nodes with 2-byte hops now passes the width check and stops only at the missing
+/// payload.
+#[test]
+fn the_reader_expects_the_next_hop_width_the_writer_picks() {
+    use armplan_core::all_pairs::NextHop;
+    use xxhash_rust::xxh3::xxh3_64;
+    let nodes = NextHop::U16_MAX_NODES;
+    assert_eq!(NextHop::entry_bytes(nodes), 2);
+    assert_eq!(NextHop::entry_bytes(nodes + 1), 4);
+    let scene = paper(6, 60);
+    let mut b = bytes(&scene, &build(&scene));
+    b.truncate(96);
+    let (dof, points, edges) = (5usize, 1usize, 0usize);
+    for (o, v) in [(44, dof), (48, points), (52, nodes), (56, edges), (60, 2)] {
+        b[o..o + 4].copy_from_slice(&(v as u32).to_le_bytes());
+    }
+    let pad8 = |l: usize| (8 - l % 8) % 8;
+    let n2 = nodes * nodes;
+    let len = 18 * 8
+        + points * 24
+        + nodes * 4
+        + nodes * dof * 8
+        + edges * 12
+        + nodes
+        + pad8(nodes)
+        + n2 * 4
+        + n2 * 2
+        + pad8(n2 * 2);
+    b[72..80].copy_from_slice(&(len as u64).to_le_bytes());
+    let header = xxh3_64(&b[..88]);
+    b[88..96].copy_from_slice(&header.to_le_bytes());
+    let Err(got) = storage::read(&mut b.as_slice(), None) else {
+        panic!("a header without its payload was accepted");
+    };
+    assert!(matches!(got, storage::StorageError::Truncated), "{got}");
 }
 
 /// Mutated and resealed files (so checksums pass and the structural checks must catch the
@@ -227,9 +282,9 @@ fn damaged_files_never_panic() {
         for _ in 0..edits {
             // Header fields half of the time: counts, widths, lengths.
             let i = if case % 2 == 0 {
-                rng.random_range(8..72)
+                rng.random_range(8..80)
             } else {
-                rng.random_range(88..b.len())
+                rng.random_range(96..b.len())
             };
             b[i] = rng.random();
         }

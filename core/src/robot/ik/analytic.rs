@@ -116,7 +116,7 @@ impl PiArm {
         })
     }
 
-    /// The closed-form end-effector position (DESIGN 1.2, the paper's typos corrected):
+    /// The closed-form end-effector position (docs/design.md, Corrections to the paper: the paper's typos corrected):
     /// `r = L2 cos t2 + L3 cos(t2+t3) - L4 sin(t2+t3+t4)`, `x = r cos t1`, `y = r sin t1`,
     /// `z = L1 + L2 sin t2 + L3 sin(t2+t3) + L4 cos(t2+t3+t4)` (DH angles).
     pub fn forward(&self, q: &[Real]) -> Point3 {
@@ -235,8 +235,7 @@ impl PiArm {
     /// # Complexity
     /// `O(phi_count)`.
     pub fn solutions(&self, point: Point3, phi_count: usize, q5: Real, out: &mut Vec<IkSolution>) {
-        for k in 0..phi_count {
-            let phi = -PI + 2.0 * PI * (k as Real) / (phi_count as Real);
+        for phi in super::phi_grid(phi_count) {
             for branch in Branch::ALL {
                 if let Ok(q) = self.solve(point, phi, branch, q5, None) {
                     out.push(IkSolution { q, phi, branch });

@@ -185,10 +185,7 @@ pub fn solve_position_near_posture(
     Ok(q)
 }
 
-/// Null-space steps of [`solve_position_near_posture`].
-const POSTURE_STEPS: usize = 12;
-/// Fraction of the null-space difference taken per step.
-const POSTURE_GAIN: Real = 0.5;
+use crate::defaults::{POSTURE_GAIN, POSTURE_STEPS};
 
 #[cfg(test)]
 mod tests {

@@ -1,6 +1,10 @@
-//! Obstacles as plain geometry (no parry types): what a scene says, validated.
+//! Obstacle geometry: what a scene says about its obstacles, validated into canonical
+//! form, as plain data (no parry types). A leaf module (it depends on [`crate::math`]
+//! only), so both [`crate::collision`] (which turns obstacles into parry shapes) and
+//! [`crate::scene`] (which holds them) build on it, as parry's `shape/` sits under
+//! `query/`.
 
-use crate::math::{Point3, Real, UnitQuaternion, Vector3};
+use crate::math::{Point3, Real, Short, UnitQuaternion, Vector3};
 
 /// The largest absolute coordinate or size accepted (robot units).
 pub const MAX_COORDINATE: Real = 1.0e6;
@@ -87,7 +91,7 @@ pub enum ObstacleError {
         field: String,
     },
     /// Outside `[-MAX_COORDINATE, MAX_COORDINATE]`.
-    #[error("{field} = {value} is beyond the accepted magnitude {MAX_COORDINATE}")]
+    #[error("{field} = {} is beyond the accepted magnitude {}", Short(*value), Short(MAX_COORDINATE))]
     TooLarge {
         /// The field.
         field: String,
@@ -95,7 +99,7 @@ pub enum ObstacleError {
         value: Real,
     },
     /// A size, radius or height that must be positive is not.
-    #[error("{field} must be positive, got {value}")]
+    #[error("{field} must be positive, got {}", Short(*value))]
     NotPositive {
         /// The field.
         field: String,
@@ -103,7 +107,7 @@ pub enum ObstacleError {
         value: Real,
     },
     /// A rotation quaternion whose norm is far from 1.
-    #[error("rotation must be a unit quaternion [w, x, y, z]; its norm is {norm}")]
+    #[error("rotation must be a unit quaternion [w, x, y, z]; its norm is {}", Short(*norm))]
     NotUnitQuaternion {
         /// Its norm.
         norm: Real,
@@ -338,6 +342,19 @@ impl Obstacle {
         }
     }
 
+    /// The shape kind, as the wire names it (`box`, `sphere`, ...).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Obstacle::Box { .. } => "box",
+            Obstacle::Sphere { .. } => "sphere",
+            Obstacle::Cylinder { .. } => "cylinder",
+            Obstacle::Capsule { .. } => "capsule",
+            Obstacle::Convex { .. } => "convex",
+            Obstacle::Mesh { .. } => "mesh",
+            Obstacle::HalfSpace { .. } => "halfspace",
+        }
+    }
+
     /// The triangle count (meshes) or point count (convex): the size measure limits apply to.
     pub fn complexity(&self) -> usize {
         match self {
@@ -350,6 +367,21 @@ impl Obstacle {
 
 /// The identity rotation `[w, x, y, z]`.
 pub const IDENTITY_ROTATION: [Real; 4] = [1.0, 0.0, 0.0, 0.0];
+
+/// The paper's obstacle: a 10 x 13 x 10 cm box, placed (the paper gives no position) so
+/// that it blocks the straight end-effector line from the paper's start (5, 10, 20) to its
+/// goal (0, 20, 0) while the start and goal configurations
+/// `(1.11, 1.23, -0.13, -4.07, 0)` and `(1.57, 1.02, -1.82, -1.82, 0)` stay clear of it.
+pub fn paper_box() -> Obstacle {
+    Obstacle::Box {
+        center: PAPER_BOX_CENTER,
+        size: [10.0, 13.0, 10.0],
+        rotation: IDENTITY_ROTATION,
+    }
+}
+
+/// Centre of [`paper_box`]: the box spans x in [1.5, 11.5], y in [9, 22], z in [4, 14].
+pub const PAPER_BOX_CENTER: [Real; 3] = [6.5, 15.5, 9.0];
 
 #[cfg(test)]
 mod tests {

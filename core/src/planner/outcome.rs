@@ -13,6 +13,15 @@ pub enum EndpointError {
     /// A Cartesian position with a NaN/inf coordinate.
     #[error("position is not finite")]
     NotFinite,
+    /// A Cartesian position with a coordinate beyond
+    /// [`crate::geometry::MAX_COORDINATE`] (the bound every coordinate of a scene has).
+    #[error("position[{index}] = {} is beyond the accepted magnitude {}", crate::math::Short(*value), crate::math::Short(crate::geometry::MAX_COORDINATE))]
+    TooLarge {
+        /// The coordinate's index.
+        index: usize,
+        /// Its value.
+        value: Real,
+    },
     /// The configuration (or every IK solution of the position) collides.
     #[error("in collision (margin included)")]
     InCollision,
@@ -46,18 +55,62 @@ impl Method {
     }
 }
 
-/// The outcome of a query.
+/// The outcome of a query: what was found, or why nothing was. The planner that produced
+/// a path, or the last one tried, is part of the answer (never inferred from timings).
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlanStatus {
-    /// A certified collision-free path.
-    Found,
-    /// No path within the budget (roadmap, direct motion and local planner all failed, or
-    /// the deadline passed).
-    NoPath,
+    /// A certified collision-free path, and the planner that produced it.
+    Found {
+        /// The planner that produced the path.
+        method: Method,
+        /// The path.
+        path: Path,
+    },
+    /// No path within the budget.
+    NoPath {
+        /// The last planner tried: [`Method::Roadmap`] when the deadline passed during
+        /// the roadmap stage, [`Method::Direct`] when the direct motion failed and the
+        /// local planner was off, [`Method::Local`] when the local planner failed too.
+        tried: Method,
+    },
     /// The start cannot be used.
     InvalidStart(EndpointError),
     /// The goal cannot be used.
     InvalidGoal(EndpointError),
+}
+
+impl PlanStatus {
+    /// The planner of a found path, or the last one tried for no path; `None` for an
+    /// invalid endpoint (no planner ran).
+    pub fn method(&self) -> Option<Method> {
+        match self {
+            PlanStatus::Found { method, .. } => Some(*method),
+            PlanStatus::NoPath { tried } => Some(*tried),
+            PlanStatus::InvalidStart(_) | PlanStatus::InvalidGoal(_) => None,
+        }
+    }
+
+    /// The path, when found.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            PlanStatus::Found { path, .. } => Some(path),
+            _ => None,
+        }
+    }
+
+    /// Whether a path was found.
+    pub fn is_found(&self) -> bool {
+        matches!(self, PlanStatus::Found { .. })
+    }
+
+    /// The outcome's name: `found`, `no_path` or `invalid` (the metrics label).
+    pub fn name(&self) -> &'static str {
+        match self {
+            PlanStatus::Found { .. } => "found",
+            PlanStatus::NoPath { .. } => "no_path",
+            PlanStatus::InvalidStart(_) | PlanStatus::InvalidGoal(_) => "invalid",
+        }
+    }
 }
 
 /// A path: waypoints whose consecutive linear joint motions are certified collision-free.
@@ -101,7 +154,7 @@ pub struct Timing {
     pub connect: f64,
     /// Table look-ups and path read-out.
     pub table: f64,
-    /// Direct motion and local planner fallback.
+    /// The direct motion and the local planner (the fallbacks after the roadmap).
     pub local: f64,
     /// Path point optimisation (IK re-solve, Viterbi).
     pub optimize: f64,
@@ -111,7 +164,8 @@ pub struct Timing {
     pub refine: f64,
     /// Final whole-path verification.
     pub verify: f64,
-    /// Everything.
+    /// Everything: the sum of the stages above plus the little between them (building the
+    /// answer's lengths and positions).
     pub total: f64,
 }
 
@@ -131,14 +185,23 @@ pub struct PlanStats {
 /// A query's full answer.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanOutcome {
-    /// Found, no path, or which endpoint is invalid and why.
+    /// Found (with method and path), no path (with the last planner tried), or which
+    /// endpoint is invalid and why.
     pub status: PlanStatus,
-    /// The planner that produced the path.
-    pub method: Option<Method>,
-    /// The path, when found.
-    pub path: Option<Path>,
     /// Time per stage.
     pub timing: Timing,
     /// Counters.
     pub stats: PlanStats,
+}
+
+impl PlanOutcome {
+    /// The path, when found.
+    pub fn path(&self) -> Option<&Path> {
+        self.status.path()
+    }
+
+    /// See [`PlanStatus::method`].
+    pub fn method(&self) -> Option<Method> {
+        self.status.method()
+    }
 }

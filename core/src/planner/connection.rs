@@ -1,0 +1,116 @@
+//! Connection search: the best start/goal node pairs by table look-up, tried in order
+//! until both connections (endpoint configuration to its node) are certified, and the
+//! waypoints of the path through the roadmap.
+
+use super::Prepared;
+use super::endpoints::{Candidate, Resolved};
+use super::outcome::PlanStats;
+use crate::defaults::{MAX_CONNECTION_STEP, MAX_PAIRS};
+use crate::math::Point3;
+use crate::robot::ik::Constraints;
+use crate::robot::{Joints, max_joint_step};
+use crate::termination::Termination;
+
+/// The best start/goal node pair by table look-up whose connections are certified, and
+/// the waypoints of the path through the roadmap.
+pub(super) fn roadmap_path(
+    prep: &Prepared,
+    s: &Resolved,
+    g: &Resolved,
+    stats: &mut PlanStats,
+    term: &Termination,
+) -> Option<Vec<Joints>> {
+    let tables = prep.roadmap.tables();
+    let mut pairs: Vec<(f32, u32, u32)> =
+        Vec::with_capacity(s.candidates.len() * g.candidates.len());
+    for (i, a) in s.candidates.iter().enumerate() {
+        let row = tables.dist_row(a.node);
+        for (j, b) in g.candidates.iter().enumerate() {
+            let d = row[b.node as usize];
+            if d.is_finite() {
+                pairs.push((a.estimate + d + b.estimate, i as u32, j as u32));
+            }
+        }
+    }
+    // Only the best MAX_PAIRS are ever tried: select them, then sort those. The order is
+    // total (ties broken by the candidate indices), so this is the full sort's prefix.
+    let order = |x: &(f32, u32, u32), y: &(f32, u32, u32)| {
+        x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
+    };
+    if pairs.len() > MAX_PAIRS {
+        pairs.select_nth_unstable_by(MAX_PAIRS - 1, order);
+        pairs.truncate(MAX_PAIRS);
+    }
+    pairs.sort_unstable_by(order);
+    let mut s_ok: Vec<Option<Option<Option<Joints>>>> = vec![None; s.candidates.len()];
+    let mut g_ok: Vec<Option<Option<Option<Joints>>>> = vec![None; g.candidates.len()];
+    for &(_, i, j) in &pairs {
+        if term.should_stop() {
+            stats.timed_out = true;
+            return None;
+        }
+        stats.pairs_tried += 1;
+        let (a, b) = (&s.candidates[i as usize], &g.candidates[j as usize]);
+        let sa =
+            *s_ok[i as usize].get_or_insert_with(|| connect(prep, a, s.fixed.is_some(), stats));
+        let Some(via_a) = sa else { continue };
+        let gb =
+            *g_ok[j as usize].get_or_insert_with(|| connect(prep, b, g.fixed.is_some(), stats));
+        let Some(via_b) = gb else { continue };
+        let mut nodes = Vec::new();
+        if !tables
+            .path_into(a.node, b.node, &mut nodes)
+            .unwrap_or(false)
+        {
+            continue;
+        }
+        let mut path = Vec::with_capacity(nodes.len() + 4);
+        path.push(a.config);
+        path.extend(via_a);
+        path.extend(
+            nodes
+                .iter()
+                .map(|&n| Joints::from_slice(prep.roadmap.node_config(n as usize))),
+        );
+        path.extend(via_b);
+        path.push(b.config);
+        return Some(path);
+    }
+    None
+}
+
+/// Certifies the connection between a candidate configuration and its node: directly, or
+/// (for a joint endpoint of the paper's arm family) through the IK solution at the node's
+/// point on the endpoint's own approach angle and branch. `Some(via)` when connected.
+fn connect(
+    prep: &Prepared,
+    c: &Candidate,
+    own_branch: bool,
+    stats: &mut PlanStats,
+) -> Option<Option<Joints>> {
+    let nq = prep.roadmap.node_config(c.node as usize);
+    stats.motion_checks += 1;
+    if max_joint_step(&c.config, nq) <= MAX_CONNECTION_STEP
+        && prep.checker.check_motion(&c.config, nq)
+    {
+        return Some(None);
+    }
+    if !own_branch {
+        return None;
+    }
+    if !prep.solver.keeps_branch() {
+        return None;
+    }
+    let point = Point3::from(prep.roadmap.node_position(c.node as usize));
+    let x = prep
+        .solver
+        .solve_near(point, &Constraints::default(), &c.config)
+        .ok()?;
+    stats.motion_checks += 2;
+    let ok = prep.checker.is_valid(&x)
+        && max_joint_step(&c.config, &x) <= MAX_CONNECTION_STEP
+        && max_joint_step(&x, nq) <= MAX_CONNECTION_STEP
+        && prep.checker.check_motion(&c.config, &x)
+        && prep.checker.check_motion(&x, nq);
+    ok.then_some(Some(x))
+}

@@ -1,0 +1,249 @@
+//! Endpoint resolution: a start or goal (joints, or a Cartesian point with optional
+//! approach angle and branch) becomes the configurations it may take, each paired with the
+//! roadmap node it is meant to connect to, plus configurations of its own for the
+//! fallbacks. Rejections are typed ([`EndpointError`]).
+
+use super::outcome::EndpointError;
+use super::{Endpoint, Prepared};
+use crate::defaults::{ENDPOINT_PHI_GRID, NULL_MOTION_TOLERANCE};
+use crate::geometry::MAX_COORDINATE;
+use crate::math::{Point3, Real, wrap_angle};
+use crate::robot::ik::{Constraints, IkError};
+use crate::robot::{Joints, joint_distance};
+
+/// A configuration an endpoint may take, with the roadmap node it is meant to connect to.
+#[derive(Clone, Copy)]
+pub(super) struct Candidate {
+    pub config: Joints,
+    pub node: u32,
+    /// Lower bound of the connection's trace length: the chord.
+    pub estimate: f32,
+}
+
+/// A resolved endpoint.
+pub(super) struct Resolved {
+    /// The joint vector, for joint endpoints.
+    pub fixed: Option<Joints>,
+    /// Candidates near the roadmap.
+    pub candidates: Vec<Candidate>,
+    /// Valid configurations without a roadmap node (for the fallbacks).
+    pub free: Vec<Joints>,
+}
+
+impl Resolved {
+    pub fn any_config(&self) -> Option<Joints> {
+        self.fixed
+            .or_else(|| self.candidates.first().map(|c| c.config))
+            .or_else(|| self.free.first().copied())
+    }
+}
+
+/// The valid configuration of `e` to use without the roadmap: its fixed joints, else
+/// the candidate or free solution closest to the other end's configuration.
+pub(super) fn pick_free(e: &Resolved, other: &Resolved) -> Option<Joints> {
+    if let Some(q) = e.fixed {
+        return Some(q);
+    }
+    let target = other.any_config();
+    e.candidates
+        .iter()
+        .map(|c| c.config)
+        .chain(e.free.iter().copied())
+        .min_by(|a, b| {
+            let da = target.map_or(0.0, |t| joint_distance(a, &t));
+            let db = target.map_or(0.0, |t| joint_distance(b, &t));
+            da.total_cmp(&db)
+        })
+}
+
+/// The roadmap points nearest to `p`, nearest first.
+fn nearby_points(prep: &Prepared, p: &Point3, k: usize) -> Vec<usize> {
+    prep.index
+        .nearest(&[p.x, p.y, p.z], k)
+        .into_iter()
+        .map(|i| i as usize)
+        .collect()
+}
+
+pub(super) fn resolve(prep: &Prepared, e: &Endpoint, k: usize) -> Result<Resolved, EndpointError> {
+    let checker = &prep.checker;
+    let robot = checker.robot();
+    match e {
+        Endpoint::Joints(q) => {
+            robot.check_joints(q)?;
+            let q = Joints::from_slice(q);
+            if !checker.is_valid(&q) {
+                return Err(EndpointError::InCollision);
+            }
+            let p = robot.end_effector(&q);
+            let mut candidates = Vec::new();
+            for point in nearby_points(prep, &p, k) {
+                let pos = Point3::from(prep.roadmap.points()[point]);
+                for n in prep.nodes_of_point(point) {
+                    candidates.push(Candidate {
+                        config: q,
+                        node: n as u32,
+                        estimate: (pos - p).norm() as f32,
+                    });
+                }
+            }
+            Ok(Resolved {
+                fixed: Some(q),
+                candidates,
+                free: Vec::new(),
+            })
+        }
+        Endpoint::Position {
+            point,
+            phi,
+            elbow,
+            shoulder,
+        } => {
+            if point.iter().any(|v| !v.is_finite()) {
+                return Err(EndpointError::NotFinite);
+            }
+            if let Some(index) = point.iter().position(|v| v.abs() > MAX_COORDINATE) {
+                let value = point[index];
+                return Err(EndpointError::TooLarge { index, value });
+            }
+            let c = Constraints {
+                phi: *phi,
+                elbow: *elbow,
+                shoulder: *shoulder,
+            };
+            prep.solver
+                .check(&c)
+                .map_err(|_| EndpointError::BranchUnsupported)?;
+            let p = Point3::from(*point);
+            let mut candidates = Vec::new();
+            // Continue IK from every nearby node: the candidate configuration is the one
+            // closest to the node's, so the connection motion is short.
+            for pt in nearby_points(prep, &p, k) {
+                let pos = Point3::from(prep.roadmap.points()[pt]);
+                for n in prep.nodes_of_point(pt) {
+                    let nq = prep.roadmap.node_config(n);
+                    let q = prep.solver.solve_near(p, &c, nq).ok();
+                    if let Some(q) = q.filter(|q| checker.is_valid(q)) {
+                        candidates.push(Candidate {
+                            config: q,
+                            node: n as u32,
+                            estimate: (pos - p).norm() as f32,
+                        });
+                    }
+                }
+            }
+            // Configurations of the endpoint's own, for the fallbacks and to tell
+            // "unreachable" from "in collision". Numerical seeds (unused by the analytic
+            // solver, so made only when asked for): the nearest nodes' configurations and
+            // the middle of the limits.
+            let seeds = std::iter::once(()).flat_map(|()| {
+                let mid: Vec<Real> = robot
+                    .joints()
+                    .iter()
+                    .map(|j| 0.5 * (j.min + j.max))
+                    .collect();
+                nearby_points(prep, &p, 4)
+                    .into_iter()
+                    .flat_map(|pt| prep.nodes_of_point(pt))
+                    .map(|n| Joints::from_slice(prep.roadmap.node_config(n)))
+                    .chain(std::iter::once(Joints::from_slice(&mid)))
+            });
+            let mut solutions = Vec::new();
+            let solved = prep
+                .solver
+                .solutions(p, &c, ENDPOINT_PHI_GRID, seeds, &mut solutions);
+            let reachable = !candidates.is_empty() || solved.is_ok();
+            let last_error = solved.err().unwrap_or(IkError::Unreachable);
+            let free: Vec<Joints> = solutions
+                .into_iter()
+                .map(|s| s.q)
+                .filter(|q| checker.is_valid(q))
+                .collect();
+            if candidates.is_empty() && free.is_empty() {
+                return Err(if reachable {
+                    EndpointError::InCollision
+                } else {
+                    EndpointError::Unreachable(last_error)
+                });
+            }
+            Ok(Resolved {
+                fixed: None,
+                candidates,
+                free,
+            })
+        }
+    }
+}
+
+/// The configuration to stay at when the query is a null motion: start and goal the same
+/// joint vector, or one a joint vector and the other a point within
+/// [`NULL_MOTION_TOLERANCE`] of its end-effector point (under the point's approach angle
+/// and branch, when given), or both the same point under the same constraints.
+///
+/// # Complexity
+/// One FK and at most one branch classification.
+pub(super) fn null_motion(
+    prep: &Prepared,
+    s: &Resolved,
+    start: &Endpoint,
+    g: &Resolved,
+    goal: &Endpoint,
+) -> Option<Joints> {
+    match (s.fixed, g.fixed) {
+        (Some(a), Some(b)) => (a == b).then_some(a),
+        (Some(a), None) => reaches(prep, &a, goal).then_some(a),
+        (None, Some(b)) => reaches(prep, &b, start).then_some(b),
+        (None, None) => match (start, goal) {
+            (
+                Endpoint::Position {
+                    point: p,
+                    phi: pp,
+                    elbow: pe,
+                    shoulder: ps,
+                },
+                Endpoint::Position {
+                    point: q,
+                    phi: qp,
+                    elbow: qe,
+                    shoulder: qs,
+                },
+            ) if (pp, pe, ps) == (qp, qe, qs)
+                && (Point3::from(*p) - Point3::from(*q)).norm() <= NULL_MOTION_TOLERANCE =>
+            {
+                s.any_config()
+            }
+            _ => None,
+        },
+    }
+}
+
+/// Whether configuration `q` is a solution of the Cartesian endpoint `e` (its point
+/// within [`NULL_MOTION_TOLERANCE`], its approach angle and branch when given).
+fn reaches(prep: &Prepared, q: &Joints, e: &Endpoint) -> bool {
+    let Endpoint::Position {
+        point,
+        phi,
+        elbow,
+        shoulder,
+    } = e
+    else {
+        return false;
+    };
+    let robot = prep.checker.robot();
+    if (robot.end_effector(q) - Point3::from(*point)).norm() > NULL_MOTION_TOLERANCE {
+        return false;
+    }
+    let c = Constraints {
+        phi: *phi,
+        elbow: *elbow,
+        shoulder: *shoulder,
+    };
+    if c.is_empty() {
+        return true;
+    }
+    let Some(ik) = prep.solver.analytic() else {
+        return false;
+    };
+    let (qphi, branch) = ik.classify(q);
+    c.admits(branch) && phi.is_none_or(|f| wrap_angle(qphi - f).abs() <= NULL_MOTION_TOLERANCE)
+}

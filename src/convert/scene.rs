@@ -1,0 +1,327 @@
+//! Scenes on the wire: robots, obstacles and roadmap parameters to a validated, hashed
+//! [`core::scene::Scene`], and back to the canonical wire form.
+
+use std::sync::Arc;
+
+use armplan_api as wire;
+use armplan_api::ProblemCode;
+use armplan_core as core;
+use core::robot::RobotError;
+use core::scene::{ObstacleError, SceneError};
+
+use super::join;
+use super::policy::estimated_table_bytes;
+use crate::config::Limits;
+use crate::error::Error;
+
+/// A validated scene, and its wire form with every roadmap default written out (what the
+/// store keeps to rebuild it).
+pub struct SceneInput {
+    /// The validated scene (hashed).
+    pub scene: core::scene::Scene,
+    /// The wire scene with every roadmap default written out: what the store keeps and
+    /// `GET /v1/scenes/{id}` answers (shared, not copied, by the cache's entries).
+    pub canonical: Arc<wire::Scene>,
+}
+
+/// Validates a wire scene under the service's `limits` and the cache budget
+/// `cache_bytes`, collision world included ([`scene_hashed`], then [`accept`]).
+///
+/// # Errors
+/// `limit_exceeded` (too many obstacles, too large a mesh, too many samples, tables over
+/// the cache budget), `invalid_robot`, `invalid_obstacle`, `invalid_params`, each naming
+/// the field.
+pub fn scene(
+    s: &wire::Scene,
+    prefix: &str,
+    limits: &Limits,
+    cache_bytes: u64,
+) -> Result<SceneInput, Error> {
+    let input = scene_hashed(s, prefix, limits, cache_bytes)?;
+    accept(&input, prefix)?;
+    Ok(input)
+}
+
+/// Builds the collision world of a validated scene (parry3d's hull and mesh acceptance,
+/// shape support); the scene keeps it, so a build of this input does not build it again.
+///
+/// # Errors
+/// `invalid_obstacle` naming the obstacle parry3d rejects, under `prefix`.
+pub fn accept(input: &SceneInput, prefix: &str) -> Result<(), Error> {
+    input
+        .scene
+        .checker()
+        .map(drop)
+        .map_err(|c| collision_error(prefix, &c))
+}
+
+/// [`scene`] without the collision world: everything checked but parry3d's acceptance of
+/// hulls and meshes, and hashed. For a caller that looks the hash up first and needs the
+/// world only for a scene nobody has accepted yet ([`accept`]).
+///
+/// # Errors
+/// As [`scene`], but for the shapes parry3d rejects.
+pub fn scene_hashed(
+    s: &wire::Scene,
+    prefix: &str,
+    limits: &Limits,
+    cache_bytes: u64,
+) -> Result<SceneInput, Error> {
+    let robot = robot(&s.robot, &join(prefix, "robot"))?;
+    if s.obstacles.len() > limits.obstacles {
+        return Err(Error::limit(
+            join(prefix, "obstacles"),
+            format!(
+                "{} obstacles; this service accepts at most {}",
+                s.obstacles.len(),
+                limits.obstacles
+            ),
+        ));
+    }
+    let mut obstacles = Vec::with_capacity(s.obstacles.len());
+    for (i, o) in s.obstacles.iter().enumerate() {
+        obstacles.push(obstacle(
+            o,
+            &join(prefix, &format!("obstacles[{i}]")),
+            limits,
+        )?);
+    }
+    let params = roadmap_params(&s.roadmap);
+    let rp = |f: &str| join(prefix, &format!("roadmap.{f}"));
+    if params.samples > limits.samples {
+        return Err(Error::limit(
+            rp("samples"),
+            format!(
+                "{} samples; this service accepts at most {}",
+                params.samples, limits.samples
+            ),
+        ));
+    }
+    let scene = core::scene::Scene::new(robot, obstacles, params).map_err(|e| match e {
+        SceneError::Obstacle { index, source } => {
+            obstacle_error(&join(prefix, &format!("obstacles[{index}]")), &source)
+        }
+        SceneError::Params(p) => Error::field(ProblemCode::InvalidParams, rp(p.field), p.reason),
+        SceneError::Collision(c) => collision_error(prefix, &c),
+    })?;
+    let estimate = estimated_table_bytes(scene.params());
+    if estimate > cache_bytes {
+        return Err(Error::limit(
+            rp("samples"),
+            format!(
+                "the roadmap's tables would take up to {estimate} bytes, more than this \
+                 service's cache budget of {cache_bytes} bytes; use fewer samples or sheets"
+            ),
+        ));
+    }
+    let canonical = Arc::new(wire::Scene {
+        robot: s.robot.clone(),
+        obstacles: s.obstacles.clone(),
+        roadmap: wire_params(scene.params()),
+    });
+    Ok(SceneInput { scene, canonical })
+}
+
+fn collision_error(prefix: &str, c: &core::collision::CollisionError) -> Error {
+    use core::collision::CollisionError as C;
+    match c {
+        C::Obstacle { index, source } => {
+            obstacle_error(&join(prefix, &format!("obstacles[{index}]")), source)
+        }
+        C::Shape { index, reason } => Error::field(
+            ProblemCode::InvalidObstacle,
+            join(prefix, &format!("obstacles[{index}]")),
+            format!("the shape was rejected: {reason}"),
+        ),
+        C::Unsupported { index, .. } => Error::field(
+            ProblemCode::InvalidObstacle,
+            join(prefix, &format!("obstacles[{index}]")),
+            format!("the shape was rejected: {c}"),
+        ),
+        C::Margin(m) => Error::field(
+            ProblemCode::InvalidParams,
+            join(prefix, "roadmap.margin"),
+            format!("margin must be a finite number >= 0, got {m}"),
+        ),
+    }
+}
+
+/// The roadmap parameters of a wire scene, defaults filled in.
+pub fn roadmap_params(p: &wire::RoadmapParams) -> core::roadmap::RoadmapParams {
+    let d = core::roadmap::RoadmapParams::default();
+    core::roadmap::RoadmapParams {
+        samples: p.samples.unwrap_or(d.samples),
+        seed: p.seed.unwrap_or(d.seed),
+        margin: p.margin.unwrap_or(d.margin),
+        sheets: p.sheets.unwrap_or(d.sheets),
+        phi_grid: p.phi_grid.unwrap_or(d.phi_grid),
+        max_edge_step: p.max_edge_step.unwrap_or(d.max_edge_step),
+        engine: match p.engine {
+            None => d.engine,
+            Some(wire::Engine::Auto) => core::all_pairs::Engine::Auto,
+            Some(wire::Engine::FloydWarshall) => core::all_pairs::Engine::FloydWarshall,
+            Some(wire::Engine::Dijkstra) => core::all_pairs::Engine::Dijkstra,
+        },
+    }
+}
+
+fn wire_params(p: &core::roadmap::RoadmapParams) -> wire::RoadmapParams {
+    wire::RoadmapParams {
+        samples: Some(p.samples),
+        seed: Some(p.seed),
+        margin: Some(p.margin),
+        sheets: Some(p.sheets),
+        phi_grid: Some(p.phi_grid),
+        max_edge_step: Some(p.max_edge_step),
+        engine: Some(match p.engine {
+            core::all_pairs::Engine::Auto => wire::Engine::Auto,
+            core::all_pairs::Engine::FloydWarshall => wire::Engine::FloydWarshall,
+            core::all_pairs::Engine::Dijkstra => wire::Engine::Dijkstra,
+        }),
+    }
+}
+
+/// Validates a wire robot; `at` is the path of the `robot` field.
+///
+/// # Errors
+/// `invalid_robot` naming the field: an unknown preset, or a DH table that
+/// [`core::robot::Robot::new`] rejects.
+pub fn robot(r: &wire::Robot, at: &str) -> Result<core::robot::Robot, Error> {
+    match r {
+        wire::Robot::Preset(name) => core::robot::Robot::preset(name).ok_or_else(|| {
+            Error::field(
+                ProblemCode::InvalidRobot,
+                at,
+                format!(
+                    "unknown robot preset {name:?}; known presets: {}",
+                    core::robot::Robot::preset_names().join(", ")
+                ),
+            )
+        }),
+        wire::Robot::Dh(dh) => {
+            let joints = dh
+                .joints
+                .iter()
+                .map(|j| core::robot::Joint {
+                    alpha: j.alpha,
+                    a: j.a,
+                    d: j.d,
+                    theta_offset: j.theta_offset.unwrap_or(0.0),
+                    min: j.min,
+                    max: j.max,
+                })
+                .collect();
+            let convention = match dh.convention {
+                wire::Convention::Modified => core::robot::Convention::Modified,
+                wire::Convention::Standard => core::robot::Convention::Standard,
+            };
+            let radii = match &dh.link_radius {
+                wire::LinkRadius::Uniform(r) => vec![*r],
+                wire::LinkRadius::PerLink(r) => r.clone(),
+            };
+            if radii.is_empty() {
+                return Err(Error::field(
+                    ProblemCode::InvalidRobot,
+                    join(at, "link_radius"),
+                    "link_radius is an empty list; give one radius, or one per link",
+                ));
+            }
+            core::robot::Robot::new(convention, joints, &radii).map_err(|e| {
+                let field = match &e {
+                    RobotError::NoJoints | RobotError::TooManyJoints { .. } => join(at, "joints"),
+                    RobotError::NotFinite { field } | RobotError::OutOfRange { field, .. } => {
+                        join(at, field)
+                    }
+                    RobotError::LimitsInverted { joint, .. } => {
+                        join(at, &format!("joints[{joint}].min"))
+                    }
+                    RobotError::RadiusCount { .. } => join(at, "link_radius"),
+                };
+                Error::field(ProblemCode::InvalidRobot, field, e.to_string())
+            })
+        }
+    }
+}
+
+fn obstacle(o: &wire::Obstacle, at: &str, limits: &Limits) -> Result<core::scene::Obstacle, Error> {
+    use core::scene::{IDENTITY_ROTATION, Obstacle as O};
+    let count = |field: &str, n: usize| {
+        if n > limits.mesh_triangles {
+            Err(Error::limit(
+                join(at, field),
+                format!(
+                    "{n} {field}; this service accepts at most {} per obstacle",
+                    limits.mesh_triangles
+                ),
+            ))
+        } else {
+            Ok(())
+        }
+    };
+    Ok(match o {
+        wire::Obstacle::Box {
+            center,
+            size,
+            rotation,
+        } => O::Box {
+            center: *center,
+            size: *size,
+            rotation: rotation.unwrap_or(IDENTITY_ROTATION),
+        },
+        wire::Obstacle::Sphere { center, radius } => O::Sphere {
+            center: *center,
+            radius: *radius,
+        },
+        wire::Obstacle::Cylinder {
+            center,
+            radius,
+            height,
+            rotation,
+        } => O::Cylinder {
+            center: *center,
+            radius: *radius,
+            height: *height,
+            rotation: rotation.unwrap_or(IDENTITY_ROTATION),
+        },
+        wire::Obstacle::Capsule { a, b, radius } => O::Capsule {
+            a: *a,
+            b: *b,
+            radius: *radius,
+        },
+        wire::Obstacle::Convex { points } => {
+            count("points", points.len())?;
+            O::Convex {
+                points: points.clone(),
+            }
+        }
+        wire::Obstacle::Mesh {
+            vertices,
+            triangles,
+        } => {
+            count("vertices", vertices.len())?;
+            count("triangles", triangles.len())?;
+            O::Mesh {
+                vertices: vertices.clone(),
+                triangles: triangles.clone(),
+            }
+        }
+        wire::Obstacle::HalfSpace { normal, offset } => O::HalfSpace {
+            normal: *normal,
+            offset: *offset,
+        },
+    })
+}
+
+fn obstacle_error(at: &str, e: &ObstacleError) -> Error {
+    let field = match e {
+        ObstacleError::NotFinite { field }
+        | ObstacleError::TooLarge { field, .. }
+        | ObstacleError::NotPositive { field, .. }
+        | ObstacleError::BadIndex { field, .. }
+        | ObstacleError::Count { field, .. } => join(at, field),
+        ObstacleError::NotUnitQuaternion { .. } => join(at, "rotation"),
+        ObstacleError::ZeroNormal => join(at, "normal"),
+        ObstacleError::FlatHull => join(at, "points"),
+    };
+    Error::field(ProblemCode::InvalidObstacle, field, e.to_string())
+}
