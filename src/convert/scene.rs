@@ -141,7 +141,10 @@ fn collision_error(prefix: &str, c: &core::collision::CollisionError) -> Error {
         C::Margin(m) => Error::field(
             ProblemCode::InvalidParams,
             join(prefix, "roadmap.margin"),
-            format!("margin must be a finite number >= 0, got {m}"),
+            format!(
+                "margin must be a finite number >= 0, got {}",
+                core::math::Short(*m)
+            ),
         ),
     }
 }
