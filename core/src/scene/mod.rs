@@ -159,3 +159,27 @@ impl Scene {
 pub const PAPER_START: [crate::math::Real; 5] = [1.11, 1.23, -0.13, -4.07, 0.0];
 /// The paper's goal configuration (t5 = 0).
 pub const PAPER_GOAL: [crate::math::Real; 5] = [1.57, 1.02, -1.82, -1.82, 0.0];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 12.2: validating and hashing a scene builds no collision world; the first
+    /// `checker()` builds it once, and every clone (what a cache entry, a build and a
+    /// `Prepared` hold) shares that one world.
+    #[test]
+    fn the_collision_world_is_built_once_on_demand_and_shared() {
+        let scene = Scene::new(
+            Robot::pi_5dof(),
+            vec![paper_box()],
+            RoadmapParams::default(),
+        )
+        .unwrap();
+        let copy = scene.clone();
+        assert!(!scene.has_checker() && !copy.has_checker());
+        let a = copy.checker().unwrap();
+        assert!(scene.has_checker());
+        let b = scene.checker().unwrap();
+        assert!(Arc::ptr_eq(&a, &b));
+    }
+}
