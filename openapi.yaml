@@ -120,35 +120,127 @@ paths:
                 summary: The paper's arm and obstacle (cm)
                 x-file: api/examples/paper-scene.json
                 value:
-                  robot: pi-5dof
-                  obstacles:
-                  - type: box
-                    center: [6.5, 15.5, 9.0]
-                    size: [10, 13, 10]
-                  roadmap: {samples: 2000, seed: 1}
+                  {
+                    "robot": "pi-5dof",
+                    "obstacles": [
+                      {
+                        "type": "box",
+                        "center": [
+                          6.5,
+                          15.5,
+                          9.0
+                        ],
+                        "size": [
+                          10,
+                          13,
+                          10
+                        ]
+                      }
+                    ],
+                    "roadmap": {
+                      "samples": 2000,
+                      "seed": 1
+                    }
+                  }
               ur5:
                 summary: A UR5-like standard-DH arm (m) over a floor, beside a box
                 x-file: api/examples/scene-ur5.json
                 value:
-                  robot:
-                    convention: standard
-                    joints:
-                    - {alpha: 1.5707963267948966, a: 0.0, d: 0.089159, min: -6.283185307179586, max: 6.283185307179586}
-                    - {alpha: 0.0, a: -0.425, d: 0.0, min: -6.283185307179586, max: 6.283185307179586}
-                    - {alpha: 0.0, a: -0.39225, d: 0.0, min: -3.141592653589793, max: 3.141592653589793}
-                    - {alpha: 1.5707963267948966, a: 0.0, d: 0.10915, min: -6.283185307179586, max: 6.283185307179586}
-                    - {alpha: -1.5707963267948966, a: 0.0, d: 0.09465, min: -6.283185307179586, max: 6.283185307179586}
-                    - {alpha: 0.0, a: 0.0, d: 0.0823, theta_offset: 0.0, min: -6.283185307179586, max: 6.283185307179586}
-                    link_radius: [0.06, 0.05, 0.04, 0.04, 0.04, 0.03]
-                  obstacles:
-                  - type: halfspace
-                    normal: [0, 0, 1]
-                    offset: -0.08
-                  - type: box
-                    center: [0.35, 0.35, 0.2]
-                    size: [0.2, 0.2, 0.4]
-                    rotation: [0.9238795325112867, 0.0, 0.0, 0.3826834323650898]
-                  roadmap: {samples: 3000, seed: 7, margin: 0.005, max_edge_step: 0.8, engine: dijkstra}
+                  {
+                    "robot": {
+                      "convention": "standard",
+                      "joints": [
+                        {
+                          "alpha": 1.5707963267948966,
+                          "a": 0.0,
+                          "d": 0.089159,
+                          "min": -6.283185307179586,
+                          "max": 6.283185307179586
+                        },
+                        {
+                          "alpha": 0.0,
+                          "a": -0.425,
+                          "d": 0.0,
+                          "min": -6.283185307179586,
+                          "max": 6.283185307179586
+                        },
+                        {
+                          "alpha": 0.0,
+                          "a": -0.39225,
+                          "d": 0.0,
+                          "min": -3.141592653589793,
+                          "max": 3.141592653589793
+                        },
+                        {
+                          "alpha": 1.5707963267948966,
+                          "a": 0.0,
+                          "d": 0.10915,
+                          "min": -6.283185307179586,
+                          "max": 6.283185307179586
+                        },
+                        {
+                          "alpha": -1.5707963267948966,
+                          "a": 0.0,
+                          "d": 0.09465,
+                          "min": -6.283185307179586,
+                          "max": 6.283185307179586
+                        },
+                        {
+                          "alpha": 0.0,
+                          "a": 0.0,
+                          "d": 0.0823,
+                          "theta_offset": 0.0,
+                          "min": -6.283185307179586,
+                          "max": 6.283185307179586
+                        }
+                      ],
+                      "link_radius": [
+                        0.06,
+                        0.05,
+                        0.04,
+                        0.04,
+                        0.04,
+                        0.03
+                      ]
+                    },
+                    "obstacles": [
+                      {
+                        "type": "halfspace",
+                        "normal": [
+                          0,
+                          0,
+                          1
+                        ],
+                        "offset": -0.08
+                      },
+                      {
+                        "type": "box",
+                        "center": [
+                          0.35,
+                          0.35,
+                          0.2
+                        ],
+                        "size": [
+                          0.2,
+                          0.2,
+                          0.4
+                        ],
+                        "rotation": [
+                          0.9238795325112867,
+                          0.0,
+                          0.0,
+                          0.3826834323650898
+                        ]
+                      }
+                    ],
+                    "roadmap": {
+                      "samples": 3000,
+                      "seed": 7,
+                      "margin": 0.005,
+                      "max_edge_step": 0.8,
+                      "engine": "dijkstra"
+                    }
+                  }
       responses:
         '200':
           description: The roadmap is prepared (`ready`), in memory or in the store.
@@ -247,63 +339,197 @@ paths:
                 ready:
                   x-file: api/examples/response-scene-get-ready.json
                   value:
-                    scene_id: "a41338e832ef01744b80fa2bc92fb98c"
-                    status: ready
-                    stats:
-                      points: 2000
-                      nodes: 3998
-                      candidate_edges: 32107
-                      kept_edges: 25383
-                      self_motion_edges: 1116
-                      components: 3
-                      largest_component: 3996
-                      table_bytes: 95904024
-                      engine: dijkstra
-                      timing_ms: {"sampling": 1.8, "delaunay": 16.0, "continuation": 223.6, "edges": 89.9, "tables": 1913.4, "total": 2244.7}
-                    scene:
-                      robot: pi-5dof
-                      obstacles:
-                      - {"type": "box", "center": [6.5, 15.5, 9.0], "size": [10.0, 13.0, 10.0]}
-                      roadmap: {"samples": 2000, "seed": 1, "margin": 0.0, "sheets": 2, "phi_grid": 32, "max_edge_step": 1.0, "engine": "auto"}
+                    {
+                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "status": "ready",
+                      "stats": {
+                        "points": 2000,
+                        "nodes": 3998,
+                        "candidate_edges": 32107,
+                        "kept_edges": 25383,
+                        "self_motion_edges": 1116,
+                        "components": 3,
+                        "largest_component": 3996,
+                        "table_bytes": 95904024,
+                        "engine": "dijkstra",
+                        "timing_ms": {
+                          "sampling": 1.8,
+                          "delaunay": 16.0,
+                          "continuation": 223.6,
+                          "edges": 89.9,
+                          "tables": 1913.4,
+                          "total": 2244.7
+                        }
+                      },
+                      "scene": {
+                        "robot": "pi-5dof",
+                        "obstacles": [
+                          {
+                            "type": "box",
+                            "center": [
+                              6.5,
+                              15.5,
+                              9.0
+                            ],
+                            "size": [
+                              10.0,
+                              13.0,
+                              10.0
+                            ]
+                          }
+                        ],
+                        "roadmap": {
+                          "samples": 2000,
+                          "seed": 1,
+                          "margin": 0.0,
+                          "sheets": 2,
+                          "phi_grid": 32,
+                          "max_edge_step": 1.0,
+                          "engine": "auto"
+                        }
+                      }
+                    }
                 building:
                   x-file: api/examples/response-scene-get-building.json
                   value:
-                    scene_id: "2a75257043ea79da2f8d718cdba2ebf5"
-                    status: building
-                    scene:
-                      robot:
-                        convention: standard
-                        joints:
-                        - {"alpha": 1.5707963267948966, "a": 0.0, "d": 0.089159, "min": -6.283185307179586, "max": 6.283185307179586}
-                        - {"alpha": 0.0, "a": -0.425, "d": 0.0, "min": -6.283185307179586, "max": 6.283185307179586}
-                        - {"alpha": 0.0, "a": -0.39225, "d": 0.0, "min": -3.141592653589793, "max": 3.141592653589793}
-                        - {"alpha": 1.5707963267948966, "a": 0.0, "d": 0.10915, "min": -6.283185307179586, "max": 6.283185307179586}
-                        - {"alpha": -1.5707963267948966, "a": 0.0, "d": 0.09465, "min": -6.283185307179586, "max": 6.283185307179586}
-                        - {"alpha": 0.0, "a": 0.0, "d": 0.0823, "theta_offset": 0.0, "min": -6.283185307179586, "max": 6.283185307179586}
-                        link_radius: [0.06, 0.05, 0.04, 0.04, 0.04, 0.03]
-                      obstacles:
-                      - {"type": "halfspace", "normal": [0.0, 0.0, 1.0], "offset": -0.08}
-                      - type: box
-                        center: [0.35, 0.35, 0.2]
-                        size: [0.2, 0.2, 0.4]
-                        rotation: [0.9238795325112868, 0.0, 0.0, 0.3826834323650898]
-                      roadmap: {"samples": 3000, "seed": 7, "margin": 0.005, "sheets": 2, "phi_grid": 32, "max_edge_step": 0.8, "engine": "dijkstra"}
+                    {
+                      "scene_id": "2a75257043ea79da2f8d718cdba2ebf5",
+                      "status": "building",
+                      "scene": {
+                        "robot": {
+                          "convention": "standard",
+                          "joints": [
+                            {
+                              "alpha": 1.5707963267948966,
+                              "a": 0.0,
+                              "d": 0.089159,
+                              "min": -6.283185307179586,
+                              "max": 6.283185307179586
+                            },
+                            {
+                              "alpha": 0.0,
+                              "a": -0.425,
+                              "d": 0.0,
+                              "min": -6.283185307179586,
+                              "max": 6.283185307179586
+                            },
+                            {
+                              "alpha": 0.0,
+                              "a": -0.39225,
+                              "d": 0.0,
+                              "min": -3.141592653589793,
+                              "max": 3.141592653589793
+                            },
+                            {
+                              "alpha": 1.5707963267948966,
+                              "a": 0.0,
+                              "d": 0.10915,
+                              "min": -6.283185307179586,
+                              "max": 6.283185307179586
+                            },
+                            {
+                              "alpha": -1.5707963267948966,
+                              "a": 0.0,
+                              "d": 0.09465,
+                              "min": -6.283185307179586,
+                              "max": 6.283185307179586
+                            },
+                            {
+                              "alpha": 0.0,
+                              "a": 0.0,
+                              "d": 0.0823,
+                              "theta_offset": 0.0,
+                              "min": -6.283185307179586,
+                              "max": 6.283185307179586
+                            }
+                          ],
+                          "link_radius": [
+                            0.06,
+                            0.05,
+                            0.04,
+                            0.04,
+                            0.04,
+                            0.03
+                          ]
+                        },
+                        "obstacles": [
+                          {
+                            "type": "halfspace",
+                            "normal": [
+                              0.0,
+                              0.0,
+                              1.0
+                            ],
+                            "offset": -0.08
+                          },
+                          {
+                            "type": "box",
+                            "center": [
+                              0.35,
+                              0.35,
+                              0.2
+                            ],
+                            "size": [
+                              0.2,
+                              0.2,
+                              0.4
+                            ],
+                            "rotation": [
+                              0.9238795325112868,
+                              0.0,
+                              0.0,
+                              0.3826834323650898
+                            ]
+                          }
+                        ],
+                        "roadmap": {
+                          "samples": 3000,
+                          "seed": 7,
+                          "margin": 0.005,
+                          "sheets": 2,
+                          "phi_grid": 32,
+                          "max_edge_step": 0.8,
+                          "engine": "dijkstra"
+                        }
+                      }
+                    }
                 failed:
                   x-file: api/examples/response-scene-get-failed.json
                   value:
-                    scene_id: "6c9c6a96189023e8b20ef473acdd643a"
-                    status: failed
-                    error:
-                      type: "urn:armplan:problem:scene_failed"
-                      title: "Scene build failed"
-                      status: 422
-                      detail: "found only 0 of 2000 collision-free samples in 400384 attempts"
-                      code: scene_failed
-                    scene:
-                      robot: pi-5dof
-                      obstacles:
-                      - {"type": "halfspace", "normal": [0.0, 0.0, 1.0], "offset": 5.0}
-                      roadmap: {"samples": 2000, "seed": 1, "margin": 0.0, "sheets": 2, "phi_grid": 32, "max_edge_step": 1.0, "engine": "auto"}
+                    {
+                      "scene_id": "6c9c6a96189023e8b20ef473acdd643a",
+                      "status": "failed",
+                      "error": {
+                        "type": "urn:armplan:problem:scene_failed",
+                        "title": "Scene build failed",
+                        "status": 422,
+                        "detail": "found only 0 of 2000 collision-free samples in 400384 attempts",
+                        "code": "scene_failed"
+                      },
+                      "scene": {
+                        "robot": "pi-5dof",
+                        "obstacles": [
+                          {
+                            "type": "halfspace",
+                            "normal": [
+                              0.0,
+                              0.0,
+                              1.0
+                            ],
+                            "offset": 5.0
+                          }
+                        ],
+                        "roadmap": {
+                          "samples": 2000,
+                          "seed": 1,
+                          "margin": 0.0,
+                          "sheets": 2,
+                          "phi_grid": 32,
+                          "max_edge_step": 1.0,
+                          "engine": "auto"
+                        }
+                      }
+                    }
         '404': {$ref: '#/components/responses/UnknownScene'}
         '500': {$ref: '#/components/responses/Internal'}
     delete:
@@ -356,44 +582,95 @@ paths:
                     {
                       "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
                       "edges": [
-                        [0, 1]
+                        [
+                          0,
+                          1
+                        ]
                       ],
                       "nodes": [
                         {
-                          "joints": [-0.6127, 0.7164, -0.2288, -3.0402, 0.0],
+                          "joints": [
+                            -0.6127,
+                            0.7164,
+                            -0.2288,
+                            -3.0402,
+                            0.0
+                          ],
                           "point": 0,
                           "sheet": 0
                         },
                         {
-                          "joints": [-0.6127, 0.2525, 0.6067, -3.3343, 0.0],
+                          "joints": [
+                            -0.6127,
+                            0.2525,
+                            0.6067,
+                            -3.3343,
+                            0.0
+                          ],
                           "point": 0,
                           "sheet": 1
                         },
                         {
-                          "joints": [-0.1052, 0.7069, -1.9559, -3.267, 0.0],
+                          "joints": [
+                            -0.1052,
+                            0.7069,
+                            -1.9559,
+                            -3.267,
+                            0.0
+                          ],
                           "point": 1,
                           "sheet": 0
                         },
                         {
-                          "joints": [3.0364, 1.2765, 2.5362, -0.0821, 0.0],
+                          "joints": [
+                            3.0364,
+                            1.2765,
+                            2.5362,
+                            -0.0821,
+                            0.0
+                          ],
                           "point": 1,
                           "sheet": 1
                         },
                         {
-                          "joints": [1.7607, 1.6941, -1.4692, -3.7592, 0.0],
+                          "joints": [
+                            1.7607,
+                            1.6941,
+                            -1.4692,
+                            -3.7592,
+                            0.0
+                          ],
                           "point": 2,
                           "sheet": 0
                         },
                         {
-                          "joints": [1.7607, 2.2, 2.7681, 0.3333, 0.0],
+                          "joints": [
+                            1.7607,
+                            2.2,
+                            2.7681,
+                            0.3333,
+                            0.0
+                          ],
                           "point": 2,
                           "sheet": 1
                         }
                       ],
                       "points": [
-                        [20.7603, -14.5934, 13.4529],
-                        [0.5661, -0.0598, 2.6976],
-                        [-1.2673, 6.592, 12.7296]
+                        [
+                          20.7603,
+                          -14.5934,
+                          13.4529
+                        ],
+                        [
+                          0.5661,
+                          -0.0598,
+                          2.6976
+                        ],
+                        [
+                          -1.2673,
+                          6.592,
+                          12.7296
+                        ]
                       ],
                       "totals": {
                         "edges": 25383,
@@ -428,33 +705,99 @@ paths:
                 summary: The paper's query, joint vector to joint vector
                 x-file: api/examples/plan-paper.json
                 value:
-                  scene:
-                    robot: pi-5dof
-                    obstacles:
-                    - type: box
-                      center: [6.5, 15.5, 9.0]
-                      size: [10, 13, 10]
-                    roadmap: {samples: 2000, seed: 1}
-                  start:
-                    joints: [1.11, 1.23, -0.13, -4.07, 0.0]
-                  goal:
-                    joints: [1.57, 1.02, -1.82, -1.82, 0.0]
-                  options: {wait_ms: 30000, optimize: true, timeout_ms: 1000, step: 0.8, seed: 1}
+                  {
+                    "scene": {
+                      "robot": "pi-5dof",
+                      "obstacles": [
+                        {
+                          "type": "box",
+                          "center": [
+                            6.5,
+                            15.5,
+                            9.0
+                          ],
+                          "size": [
+                            10,
+                            13,
+                            10
+                          ]
+                        }
+                      ],
+                      "roadmap": {
+                        "samples": 2000,
+                        "seed": 1
+                      }
+                    },
+                    "start": {
+                      "joints": [
+                        1.11,
+                        1.23,
+                        -0.13,
+                        -4.07,
+                        0.0
+                      ]
+                    },
+                    "goal": {
+                      "joints": [
+                        1.57,
+                        1.02,
+                        -1.82,
+                        -1.82,
+                        0.0
+                      ]
+                    },
+                    "options": {
+                      "wait_ms": 30000,
+                      "optimize": true,
+                      "timeout_ms": 1000,
+                      "step": 0.8,
+                      "seed": 1
+                    }
+                  }
               jointsToPosition:
                 summary: From the paper's start to the point (0, 20, 0)
                 x-file: api/examples/plan-joints-to-position.json
                 value:
-                  scene:
-                    robot: pi-5dof
-                    obstacles:
-                    - type: box
-                      center: [6.5, 15.5, 9.0]
-                      size: [10, 13, 10]
-                    roadmap: {samples: 2000, seed: 1}
-                  start:
-                    joints: [1.11, 1.23, -0.13, -4.07, 0.0]
-                  goal:
-                    position: [0, 20, 0]
+                  {
+                    "scene": {
+                      "robot": "pi-5dof",
+                      "obstacles": [
+                        {
+                          "type": "box",
+                          "center": [
+                            6.5,
+                            15.5,
+                            9.0
+                          ],
+                          "size": [
+                            10,
+                            13,
+                            10
+                          ]
+                        }
+                      ],
+                      "roadmap": {
+                        "samples": 2000,
+                        "seed": 1
+                      }
+                    },
+                    "start": {
+                      "joints": [
+                        1.11,
+                        1.23,
+                        -0.13,
+                        -4.07,
+                        0.0
+                      ]
+                    },
+                    "goal": {
+                      "position": [
+                        0,
+                        20,
+                        0
+                      ]
+                    }
+                  }
               noPath:
                 summary: No path, a fence through the arm's base between start and goal
                 x-file: api/examples/plan-no-path.json
@@ -465,18 +808,42 @@ paths:
                       "obstacles": [
                         {
                           "type": "box",
-                          "center": [31.0, 0.0, 0.0],
-                          "size": [59, 1, 160]
+                          "center": [
+                            31.0,
+                            0.0,
+                            0.0
+                          ],
+                          "size": [
+                            59,
+                            1,
+                            160
+                          ]
                         },
                         {
                           "type": "box",
-                          "center": [-31.0, 0.0, 0.0],
-                          "size": [59, 1, 160]
+                          "center": [
+                            -31.0,
+                            0.0,
+                            0.0
+                          ],
+                          "size": [
+                            59,
+                            1,
+                            160
+                          ]
                         },
                         {
                           "type": "box",
-                          "center": [0.0, 0.0, 50.5],
-                          "size": [3, 1, 59]
+                          "center": [
+                            0.0,
+                            0.0,
+                            50.5
+                          ],
+                          "size": [
+                            3,
+                            1,
+                            59
+                          ]
                         }
                       ],
                       "roadmap": {
@@ -485,10 +852,22 @@ paths:
                       }
                     },
                     "start": {
-                      "joints": [-1.11, 1.23, -0.13, -4.07, 0.0]
+                      "joints": [
+                        -1.11,
+                        1.23,
+                        -0.13,
+                        -4.07,
+                        0.0
+                      ]
                     },
                     "goal": {
-                      "joints": [1.11, 1.23, -0.13, -4.07, 0.0]
+                      "joints": [
+                        1.11,
+                        1.23,
+                        -0.13,
+                        -4.07,
+                        0.0
+                      ]
                     },
                     "options": {
                       "timeout_ms": 10000
@@ -512,40 +891,130 @@ paths:
                       "path": {
                         "waypoints": [
                           {
-                            "joints": [1.11, 1.23, -0.13, -4.07, 0.0],
-                            "position": [4.9655, 10.0022, 19.9949]
+                            "joints": [
+                              1.11,
+                              1.23,
+                              -0.13,
+                              -4.07,
+                              0.0
+                            ],
+                            "position": [
+                              4.9655,
+                              10.0022,
+                              19.9949
+                            ]
                           },
                           {
-                            "joints": [1.1843, 1.3691, -0.4172, -3.913, 0.0],
-                            "position": [4.3334, 10.6476, 19.4222]
+                            "joints": [
+                              1.1843,
+                              1.3691,
+                              -0.4172,
+                              -3.913,
+                              0.0
+                            ],
+                            "position": [
+                              4.3334,
+                              10.6476,
+                              19.4222
+                            ]
                           },
                           {
-                            "joints": [1.2541, 1.4285, -0.5657, -3.8151, 0.0],
-                            "position": [3.7012, 11.293, 18.8495]
+                            "joints": [
+                              1.2541,
+                              1.4285,
+                              -0.5657,
+                              -3.8151,
+                              0.0
+                            ],
+                            "position": [
+                              3.7012,
+                              11.293,
+                              18.8495
+                            ]
                           },
                           {
-                            "joints": [1.3795, 1.4806, -0.7579, -3.6572, 0.0],
-                            "position": [2.4369, 12.5838, 17.7042]
+                            "joints": [
+                              1.3795,
+                              1.4806,
+                              -0.7579,
+                              -3.6572,
+                              0.0
+                            ],
+                            "position": [
+                              2.4369,
+                              12.5838,
+                              17.7042
+                            ]
                           },
                           {
-                            "joints": [1.5768, 1.4505, -0.9539, -3.3955, 0.0],
-                            "position": [-0.0917, 15.1653, 15.4136]
+                            "joints": [
+                              1.5768,
+                              1.4505,
+                              -0.9539,
+                              -3.3955,
+                              0.0
+                            ],
+                            "position": [
+                              -0.0917,
+                              15.1653,
+                              15.4136
+                            ]
                           },
                           {
-                            "joints": [1.5748, 1.544, -1.3934, -2.9798, 0.0],
-                            "position": [-0.0648, 16.3662, 11.5591]
+                            "joints": [
+                              1.5748,
+                              1.544,
+                              -1.3934,
+                              -2.9798,
+                              0.0
+                            ],
+                            "position": [
+                              -0.0648,
+                              16.3662,
+                              11.5591
+                            ]
                           },
                           {
-                            "joints": [1.573, 1.496, -1.6698, -2.5856, 0.0],
-                            "position": [-0.0379, 17.5671, 7.7045]
+                            "joints": [
+                              1.573,
+                              1.496,
+                              -1.6698,
+                              -2.5856,
+                              0.0
+                            ],
+                            "position": [
+                              -0.0379,
+                              17.5671,
+                              7.7045
+                            ]
                           },
                           {
-                            "joints": [1.5714, 1.3164, -1.8149, -2.1912, 0.0],
-                            "position": [-0.011, 18.768, 3.85]
+                            "joints": [
+                              1.5714,
+                              1.3164,
+                              -1.8149,
+                              -2.1912,
+                              0.0
+                            ],
+                            "position": [
+                              -0.011,
+                              18.768,
+                              3.85
+                            ]
                           },
                           {
-                            "joints": [1.57, 1.02, -1.82, -1.82, 0.0],
-                            "position": [0.0159, 19.9688, -0.0045]
+                            "joints": [
+                              1.57,
+                              1.02,
+                              -1.82,
+                              -1.82,
+                              0.0
+                            ],
+                            "position": [
+                              0.0159,
+                              19.9688,
+                              -0.0045
+                            ]
                           }
                         ],
                         "cartesian_length": 24.8059,
@@ -553,13 +1022,15 @@ paths:
                         "max_joint_step": 0.4395
                       },
                       "timing_us": {
-                        "connect": 25,
-                        "optimize": 116,
-                        "refine": 1,
-                        "shortcut": 278,
-                        "table": 54,
-                        "total": 575,
-                        "verify": 50
+                        "connect": 34,
+                        "local": 0,
+                        "optimize": 96,
+                        "other": 85,
+                        "refine": 0,
+                        "shortcut": 229,
+                        "table": 483,
+                        "total": 989,
+                        "verify": 62
                       }
                     }
                 noPath:
@@ -572,12 +1043,14 @@ paths:
                       "method": "local",
                       "detail": "start and goal are not connected by the roadmap, the direct motion or the local planner",
                       "timing_us": {
-                        "connect": 18,
+                        "connect": 14,
+                        "local": 14430,
                         "optimize": 0,
+                        "other": 93,
                         "refine": 0,
                         "shortcut": 0,
-                        "table": 6,
-                        "total": 35259,
+                        "table": 10,
+                        "total": 14547,
                         "verify": 0
                       }
                     }
@@ -615,8 +1088,16 @@ paths:
                       "obstacles": [
                         {
                           "type": "box",
-                          "center": [6.5, 15.5, 9.0],
-                          "size": [10, 13, 10]
+                          "center": [
+                            6.5,
+                            15.5,
+                            9.0
+                          ],
+                          "size": [
+                            10,
+                            13,
+                            10
+                          ]
                         }
                       ],
                       "roadmap": {
@@ -627,26 +1108,60 @@ paths:
                     "queries": [
                       {
                         "start": {
-                          "joints": [1.11, 1.23, -0.13, -4.07, 0.0]
+                          "joints": [
+                            1.11,
+                            1.23,
+                            -0.13,
+                            -4.07,
+                            0.0
+                          ]
                         },
                         "goal": {
-                          "joints": [1.57, 1.02, -1.82, -1.82, 0.0]
+                          "joints": [
+                            1.57,
+                            1.02,
+                            -1.82,
+                            -1.82,
+                            0.0
+                          ]
                         }
                       },
                       {
                         "start": {
-                          "joints": [1.11, 1.23, -0.13, -4.07, 0.0]
+                          "joints": [
+                            1.11,
+                            1.23,
+                            -0.13,
+                            -4.07,
+                            0.0
+                          ]
                         },
                         "goal": {
-                          "position": [0, 20, 0]
+                          "position": [
+                            0,
+                            20,
+                            0
+                          ]
                         }
                       },
                       {
                         "start": {
-                          "joints": [1.17, 1.16, -1.1, -3.2, 0.0]
+                          "joints": [
+                            1.17,
+                            1.16,
+                            -1.1,
+                            -3.2,
+                            0.0
+                          ]
                         },
                         "goal": {
-                          "joints": [1.57, 1.02, -1.82, -1.82, 0.0]
+                          "joints": [
+                            1.57,
+                            1.02,
+                            -1.82,
+                            -1.82,
+                            0.0
+                          ]
                         }
                       }
                     ],
@@ -674,40 +1189,130 @@ paths:
                           "path": {
                             "waypoints": [
                               {
-                                "joints": [1.11, 1.23, -0.13, -4.07, 0.0],
-                                "position": [4.9655, 10.0022, 19.9949]
+                                "joints": [
+                                  1.11,
+                                  1.23,
+                                  -0.13,
+                                  -4.07,
+                                  0.0
+                                ],
+                                "position": [
+                                  4.9655,
+                                  10.0022,
+                                  19.9949
+                                ]
                               },
                               {
-                                "joints": [1.1843, 1.3691, -0.4172, -3.913, 0.0],
-                                "position": [4.3334, 10.6476, 19.4222]
+                                "joints": [
+                                  1.1843,
+                                  1.3691,
+                                  -0.4172,
+                                  -3.913,
+                                  0.0
+                                ],
+                                "position": [
+                                  4.3334,
+                                  10.6476,
+                                  19.4222
+                                ]
                               },
                               {
-                                "joints": [1.2541, 1.4285, -0.5657, -3.8151, 0.0],
-                                "position": [3.7012, 11.293, 18.8495]
+                                "joints": [
+                                  1.2541,
+                                  1.4285,
+                                  -0.5657,
+                                  -3.8151,
+                                  0.0
+                                ],
+                                "position": [
+                                  3.7012,
+                                  11.293,
+                                  18.8495
+                                ]
                               },
                               {
-                                "joints": [1.3795, 1.4806, -0.7579, -3.6572, 0.0],
-                                "position": [2.4369, 12.5838, 17.7042]
+                                "joints": [
+                                  1.3795,
+                                  1.4806,
+                                  -0.7579,
+                                  -3.6572,
+                                  0.0
+                                ],
+                                "position": [
+                                  2.4369,
+                                  12.5838,
+                                  17.7042
+                                ]
                               },
                               {
-                                "joints": [1.5768, 1.4505, -0.9539, -3.3955, 0.0],
-                                "position": [-0.0917, 15.1653, 15.4136]
+                                "joints": [
+                                  1.5768,
+                                  1.4505,
+                                  -0.9539,
+                                  -3.3955,
+                                  0.0
+                                ],
+                                "position": [
+                                  -0.0917,
+                                  15.1653,
+                                  15.4136
+                                ]
                               },
                               {
-                                "joints": [1.5748, 1.544, -1.3934, -2.9798, 0.0],
-                                "position": [-0.0648, 16.3662, 11.5591]
+                                "joints": [
+                                  1.5748,
+                                  1.544,
+                                  -1.3934,
+                                  -2.9798,
+                                  0.0
+                                ],
+                                "position": [
+                                  -0.0648,
+                                  16.3662,
+                                  11.5591
+                                ]
                               },
                               {
-                                "joints": [1.573, 1.496, -1.6698, -2.5856, 0.0],
-                                "position": [-0.0379, 17.5671, 7.7045]
+                                "joints": [
+                                  1.573,
+                                  1.496,
+                                  -1.6698,
+                                  -2.5856,
+                                  0.0
+                                ],
+                                "position": [
+                                  -0.0379,
+                                  17.5671,
+                                  7.7045
+                                ]
                               },
                               {
-                                "joints": [1.5714, 1.3164, -1.8149, -2.1912, 0.0],
-                                "position": [-0.011, 18.768, 3.85]
+                                "joints": [
+                                  1.5714,
+                                  1.3164,
+                                  -1.8149,
+                                  -2.1912,
+                                  0.0
+                                ],
+                                "position": [
+                                  -0.011,
+                                  18.768,
+                                  3.85
+                                ]
                               },
                               {
-                                "joints": [1.57, 1.02, -1.82, -1.82, 0.0],
-                                "position": [0.0159, 19.9688, -0.0045]
+                                "joints": [
+                                  1.57,
+                                  1.02,
+                                  -1.82,
+                                  -1.82,
+                                  0.0
+                                ],
+                                "position": [
+                                  0.0159,
+                                  19.9688,
+                                  -0.0045
+                                ]
                               }
                             ],
                             "cartesian_length": 24.8059,
@@ -715,13 +1320,15 @@ paths:
                             "max_joint_step": 0.4395
                           },
                           "timing_us": {
-                            "connect": 20,
-                            "optimize": 97,
+                            "connect": 24,
+                            "local": 0,
+                            "optimize": 92,
+                            "other": 13,
                             "refine": 0,
-                            "shortcut": 269,
-                            "table": 33,
-                            "total": 481,
-                            "verify": 49
+                            "shortcut": 228,
+                            "table": 44,
+                            "total": 442,
+                            "verify": 41
                           }
                         },
                         {
@@ -730,40 +1337,130 @@ paths:
                           "path": {
                             "waypoints": [
                               {
-                                "joints": [1.11, 1.23, -0.13, -4.07, 0.0],
-                                "position": [4.9655, 10.0022, 19.9949]
+                                "joints": [
+                                  1.11,
+                                  1.23,
+                                  -0.13,
+                                  -4.07,
+                                  0.0
+                                ],
+                                "position": [
+                                  4.9655,
+                                  10.0022,
+                                  19.9949
+                                ]
                               },
                               {
-                                "joints": [1.1843, 1.3691, -0.4172, -3.913, 0.0],
-                                "position": [4.3334, 10.6476, 19.4222]
+                                "joints": [
+                                  1.1843,
+                                  1.3691,
+                                  -0.4172,
+                                  -3.913,
+                                  0.0
+                                ],
+                                "position": [
+                                  4.3334,
+                                  10.6476,
+                                  19.4222
+                                ]
                               },
                               {
-                                "joints": [1.2541, 1.4285, -0.5657, -3.8151, 0.0],
-                                "position": [3.7012, 11.293, 18.8495]
+                                "joints": [
+                                  1.2541,
+                                  1.4285,
+                                  -0.5657,
+                                  -3.8151,
+                                  0.0
+                                ],
+                                "position": [
+                                  3.7012,
+                                  11.293,
+                                  18.8495
+                                ]
                               },
                               {
-                                "joints": [1.3795, 1.4806, -0.7579, -3.6572, 0.0],
-                                "position": [2.4369, 12.5838, 17.7042]
+                                "joints": [
+                                  1.3795,
+                                  1.4806,
+                                  -0.7579,
+                                  -3.6572,
+                                  0.0
+                                ],
+                                "position": [
+                                  2.4369,
+                                  12.5838,
+                                  17.7042
+                                ]
                               },
                               {
-                                "joints": [1.5768, 1.4505, -0.9539, -3.3955, 0.0],
-                                "position": [-0.0917, 15.1653, 15.4136]
+                                "joints": [
+                                  1.5768,
+                                  1.4505,
+                                  -0.9539,
+                                  -3.3955,
+                                  0.0
+                                ],
+                                "position": [
+                                  -0.0917,
+                                  15.1653,
+                                  15.4136
+                                ]
                               },
                               {
-                                "joints": [1.575, 1.5069, -1.3462, -3.0221, 0.0],
-                                "position": [-0.0688, 16.374, 11.5602]
+                                "joints": [
+                                  1.575,
+                                  1.5069,
+                                  -1.3462,
+                                  -3.0221,
+                                  0.0
+                                ],
+                                "position": [
+                                  -0.0688,
+                                  16.374,
+                                  11.5602
+                                ]
                               },
                               {
-                                "joints": [1.5734, 1.4316, -1.5794, -2.6762, 0.0],
-                                "position": [-0.0459, 17.5827, 7.7068]
+                                "joints": [
+                                  1.5734,
+                                  1.4316,
+                                  -1.5794,
+                                  -2.6762,
+                                  0.0
+                                ],
+                                "position": [
+                                  -0.0459,
+                                  17.5827,
+                                  7.7068
+                                ]
                               },
                               {
-                                "joints": [1.572, 1.244, -1.6849, -2.3455, 0.0],
-                                "position": [-0.0229, 18.7913, 3.8534]
+                                "joints": [
+                                  1.572,
+                                  1.244,
+                                  -1.6849,
+                                  -2.3455,
+                                  0.0
+                                ],
+                                "position": [
+                                  -0.0229,
+                                  18.7913,
+                                  3.8534
+                                ]
                               },
                               {
-                                "joints": [1.5708, 0.9659, -1.6624, -2.0524, 0.0],
-                                "position": [0.0, 20.0, -0.0]
+                                "joints": [
+                                  1.5708,
+                                  0.9659,
+                                  -1.6624,
+                                  -2.0524,
+                                  0.0
+                                ],
+                                "position": [
+                                  0.0,
+                                  20.0,
+                                  -0.0
+                                ]
                               }
                             ],
                             "cartesian_length": 24.7968,
@@ -771,13 +1468,15 @@ paths:
                             "max_joint_step": 0.3923
                           },
                           "timing_us": {
-                            "connect": 82,
-                            "optimize": 90,
+                            "connect": 70,
+                            "local": 0,
+                            "optimize": 75,
+                            "other": 24,
                             "refine": 0,
-                            "shortcut": 279,
-                            "table": 32,
-                            "total": 541,
-                            "verify": 47
+                            "shortcut": 215,
+                            "table": 26,
+                            "total": 450,
+                            "verify": 40
                           }
                         },
                         {
@@ -816,8 +1515,16 @@ paths:
                 summary: The paper's start configuration, about (5, 10, 20) cm
                 x-file: api/examples/fk.json
                 value:
-                  robot: pi-5dof
-                  joints: [1.11, 1.23, -0.13, -4.07, 0.0]
+                  {
+                    "robot": "pi-5dof",
+                    "joints": [
+                      1.11,
+                      1.23,
+                      -0.13,
+                      -4.07,
+                      0.0
+                    ]
+                  }
       responses:
         '200':
           description: The end-effector point and every frame.
@@ -828,20 +1535,93 @@ paths:
                 paperStart:
                   x-file: api/examples/response-fk.json
                   value:
-                    position: [4.9655, 10.0022, 19.9949]
-                    frames:
-                    - origin: [0.0, 0.0, 0.0]
-                      rotation: [1.0, 0.0, 0.0, 0.0]
-                    - origin: [0.0, 0.0, 10.3]
-                      rotation: [0.8499, 0.0, 0.0, 0.526943]
-                    - origin: [0.0, 0.0, 10.3]
-                      rotation: [0.275879, 0.705834, -0.042401, 0.651069]
-                    - origin: [1.5308, 3.0836, 20.0076]
-                      rotation: [0.317586, 0.707098, 0.003536, 0.631775]
-                    - origin: [4.0924, 8.2434, 31.326]
-                      rotation: [0.422732, -0.319737, 0.630689, -0.566831]
-                    - origin: [4.9655, 10.0022, 19.9949]
-                      rotation: [0.072829, -0.525005, 0.846774, 0.045154]
+                    {
+                      "position": [
+                        4.9655,
+                        10.0022,
+                        19.9949
+                      ],
+                      "frames": [
+                        {
+                          "origin": [
+                            0.0,
+                            0.0,
+                            0.0
+                          ],
+                          "rotation": [
+                            1.0,
+                            0.0,
+                            0.0,
+                            0.0
+                          ]
+                        },
+                        {
+                          "origin": [
+                            0.0,
+                            0.0,
+                            10.3
+                          ],
+                          "rotation": [
+                            0.8499,
+                            0.0,
+                            0.0,
+                            0.526943
+                          ]
+                        },
+                        {
+                          "origin": [
+                            0.0,
+                            0.0,
+                            10.3
+                          ],
+                          "rotation": [
+                            0.275879,
+                            0.705834,
+                            -0.042401,
+                            0.651069
+                          ]
+                        },
+                        {
+                          "origin": [
+                            1.5308,
+                            3.0836,
+                            20.0076
+                          ],
+                          "rotation": [
+                            0.317586,
+                            0.707098,
+                            0.003536,
+                            0.631775
+                          ]
+                        },
+                        {
+                          "origin": [
+                            4.0924,
+                            8.2434,
+                            31.326
+                          ],
+                          "rotation": [
+                            0.422732,
+                            -0.319737,
+                            0.630689,
+                            -0.566831
+                          ]
+                        },
+                        {
+                          "origin": [
+                            4.9655,
+                            10.0022,
+                            19.9949
+                          ],
+                          "rotation": [
+                            0.072829,
+                            -0.525005,
+                            0.846774,
+                            0.045154
+                          ]
+                        }
+                      ]
+                    }
         '400': {$ref: '#/components/responses/MalformedJson'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
@@ -868,11 +1648,17 @@ paths:
                 summary: Elbow-up, front solutions for (0, 20, 0) cm over a 16-step phi grid
                 x-file: api/examples/ik.json
                 value:
-                  robot: pi-5dof
-                  position: [0, 20, 0]
-                  elbow: up
-                  shoulder: front
-                  phi_grid: 16
+                  {
+                    "robot": "pi-5dof",
+                    "position": [
+                      0,
+                      20,
+                      0
+                    ],
+                    "elbow": "up",
+                    "shoulder": "front",
+                    "phi_grid": 16
+                  }
       responses:
         '200':
           description: The solutions within the joint limits.
@@ -883,27 +1669,70 @@ paths:
                 paperGoal:
                   x-file: api/examples/response-ik.json
                   value:
-                    solutions:
-                    - joints: [1.570796, 0.635503, -1.032793, -2.744303, 0.0]
-                      phi: -3.141593
-                      elbow: up
-                      shoulder: front
-                    - joints: [1.570796, 0.965907, -1.662437, -2.052364, 0.0]
-                      phi: -2.748894
-                      elbow: up
-                      shoulder: front
-                    - joints: [1.570796, 1.018005, -2.055163, -1.319037, 0.0]
-                      phi: -2.356194
-                      elbow: up
-                      shoulder: front
-                    - joints: [1.570796, 0.708874, -2.156786, -0.515583, 0.0]
-                      phi: -1.963495
-                      elbow: up
-                      shoulder: front
-                    - joints: [1.570796, 0.225845, -1.918076, 0.121435, 0.0]
-                      phi: -1.570796
-                      elbow: up
-                      shoulder: front
+                    {
+                      "solutions": [
+                        {
+                          "joints": [
+                            1.570796,
+                            0.635503,
+                            -1.032793,
+                            -2.744303,
+                            0.0
+                          ],
+                          "phi": -3.141593,
+                          "elbow": "up",
+                          "shoulder": "front"
+                        },
+                        {
+                          "joints": [
+                            1.570796,
+                            0.965907,
+                            -1.662437,
+                            -2.052364,
+                            0.0
+                          ],
+                          "phi": -2.748894,
+                          "elbow": "up",
+                          "shoulder": "front"
+                        },
+                        {
+                          "joints": [
+                            1.570796,
+                            1.018005,
+                            -2.055163,
+                            -1.319037,
+                            0.0
+                          ],
+                          "phi": -2.356194,
+                          "elbow": "up",
+                          "shoulder": "front"
+                        },
+                        {
+                          "joints": [
+                            1.570796,
+                            0.708874,
+                            -2.156786,
+                            -0.515583,
+                            0.0
+                          ],
+                          "phi": -1.963495,
+                          "elbow": "up",
+                          "shoulder": "front"
+                        },
+                        {
+                          "joints": [
+                            1.570796,
+                            0.225845,
+                            -1.918076,
+                            0.121435,
+                            0.0
+                          ],
+                          "phi": -1.570796,
+                          "elbow": "up",
+                          "shoulder": "front"
+                        }
+                      ]
+                    }
         '400': {$ref: '#/components/responses/MalformedJson'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
@@ -926,7 +1755,9 @@ paths:
                 ok:
                   x-file: api/examples/response-healthz.json
                   value:
-                    {status: ok}
+                    {
+                      "status": "ok"
+                    }
 
   /readyz:
     get:
@@ -1111,7 +1942,8 @@ components:
         The body is JSON but cannot be answered: wrong shape (`invalid_request`: unknown,
         missing or mistyped field, both or neither of `scene_id` and `scene`), invalid scene
         (`invalid_scene`, `invalid_robot`, `invalid_obstacle`, `invalid_params`), invalid
-        joint vector or position (`invalid_joints`, `invalid_position`), start or goal in
+        joint vector or position (`invalid_joints`; `invalid_position`: a coordinate not
+        finite or beyond 1e6, on every route alike), start or goal in
         collision, out of limits or unreachable (`start_invalid`, `goal_invalid`,
         `unreachable`), a scene whose build failed (`scene_failed`), or a bound of this
         service exceeded (`limit_exceeded`).
@@ -1122,8 +1954,14 @@ components:
             invalidObstacle:
               x-file: api/examples/response-problem.json
               value:
-                {type: 'urn:armplan:problem:invalid_obstacle', title: Invalid obstacle, status: 422, detail: 'size[1]
-                    must be positive, got -13', code: invalid_obstacle, field: 'scene.obstacles[0].size[1]'}
+                {
+                  "type": "urn:armplan:problem:invalid_obstacle",
+                  "title": "Invalid obstacle",
+                  "status": 422,
+                  "detail": "size[1] must be positive, got -13",
+                  "code": "invalid_obstacle",
+                  "field": "scene.obstacles[0].size[1]"
+                }
             startInvalid:
               value:
                 type: urn:armplan:problem:start_invalid
@@ -1670,7 +2508,8 @@ components:
       enum: [hit, built, loaded]
     PlanMethod:
       description: |
-        The planner that produced the answer (for `no_path`, the last one tried):
+        The planner that produced the answer (for `no_path`, the last one that ran; the
+        `/metrics` plan counters carry the same label):
         `roadmap` (endpoints connected to roadmap nodes, the path read from the tables),
         `direct` (the straight joint motion), `local` (the bounded local planner,
         RRT-Connect in joint space, solving the query directly when the roadmap connects
@@ -1696,17 +2535,22 @@ components:
         joints: {$ref: '#/components/schemas/JointVector'}
         position: {$ref: '#/components/schemas/Point'}
     PlanTiming:
-      description: Time per planning stage (microseconds); a stage that did not run is 0.
+      description: >-
+        Time per planning stage (microseconds); a stage that did not run is 0. The stages add
+        up to `total` exactly: `total = connect + table + local + optimize + refine + shortcut
+        + verify + other`.
       type: object
-      required: [total, connect, table, optimize, refine, shortcut, verify]
+      required: [total, connect, table, local, optimize, refine, shortcut, verify, other]
       properties:
         total: {type: integer, minimum: 0, description: 'The whole request, waiting for the build excluded.'}
-        connect: {type: integer, minimum: 0}
-        table: {type: integer, minimum: 0}
+        connect: {type: integer, minimum: 0, description: 'Resolving start and goal and their roadmap candidates, IK included.'}
+        table: {type: integer, minimum: 0, description: 'Choosing the node pair, certifying its connections, reading the path from the tables.'}
+        local: {type: integer, minimum: 0, description: 'The direct motion and the local planner, the fallbacks after the roadmap.'}
         optimize: {type: integer, minimum: 0}
         refine: {type: integer, minimum: 0}
         shortcut: {type: integer, minimum: 0}
         verify: {type: integer, minimum: 0}
+        other: {type: integer, minimum: 0, description: 'Everything outside the planner stages: reading the endpoints, waiting for and handing over to a planning thread, measuring the path.'}
     BatchRequest:
       description: Many queries on one scene; exactly one of `scene_id` and `scene`.
       type: object

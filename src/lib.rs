@@ -156,8 +156,16 @@ impl AppState {
         match scene {
             SceneRef::Id(id) => Ok(self.0.scenes.get_id(id, wait).await?),
             SceneRef::Inline(s) => {
-                let input =
-                    convert::scene(s, "scene", &self.0.config.limits, self.0.config.cache_bytes)?;
+                // Validate and hash first; the collision world is built only for a scene
+                // that is not ready in memory (one that is was accepted when it entered,
+                // and acceptance depends on nothing the hash does not cover), so a hit
+                // builds no parry world on this runtime thread.
+                let (limits, budget) = (&self.0.config.limits, self.0.config.cache_bytes);
+                let input = convert::scene_hashed(s, "scene", limits, budget)?;
+                if let Some(hit) = self.0.scenes.hit(&input.scene.hash().id()) {
+                    return Ok(hit);
+                }
+                convert::accept(&input, "scene")?;
                 Ok(self.0.scenes.get(input, wait).await?)
             }
         }
@@ -165,12 +173,15 @@ impl AppState {
 
     /// Counts a query's outcome in the metrics.
     pub fn record_plan<T>(&self, result: &Result<T, Error>, outcome: &PlanOutcome) {
-        let status = match (&outcome.status, result) {
-            (_, Err(_)) => "invalid",
-            (armplan_core::planner::PlanStatus::Found, _) => "found",
-            _ => "no_path",
+        // One source of truth: the outcome names both (a query whose answer is an error
+        // is `invalid` with no method, whatever the planner said).
+        let (status, method) = match result {
+            Err(_) => ("invalid", "none"),
+            Ok(_) => (
+                outcome.status.name(),
+                outcome.method().map_or("none", |m| m.name()),
+            ),
         };
-        let method = outcome.method.map_or("none", |m| m.name());
         self.0.metrics.plan(
             status,
             method,

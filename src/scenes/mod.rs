@@ -163,9 +163,16 @@ impl Scenes {
         self.registry.write().unwrap_or_else(|e| e.into_inner())
     }
 
-    fn hit(&self, prepared: Arc<Prepared>) -> (Arc<Prepared>, CacheOutcome) {
+    fn hit_counted(&self, prepared: Arc<Prepared>) -> (Arc<Prepared>, CacheOutcome) {
         self.metrics.cache(CacheEvent::Hit);
         (prepared, CacheOutcome::Hit)
+    }
+
+    /// The prepared scene `id` if it is ready in memory (a hit, counted), without waiting
+    /// or loading.
+    pub fn hit(&self, id: &str) -> Option<(Arc<Prepared>, CacheOutcome)> {
+        let prepared = self.read().hit(id)?;
+        Some(self.hit_counted(prepared))
     }
 
     /// The prepared scene `id`, from memory, else from the store (loading, or rebuilding
@@ -180,7 +187,7 @@ impl Scenes {
             match registry.get(id) {
                 Some(Entry::Ready(_)) => {
                     if let Some(p) = registry.hit(id) {
-                        return Ok(self.hit(p));
+                        return Ok(self.hit_counted(p));
                     }
                     None
                 }
@@ -258,7 +265,7 @@ impl Scenes {
     pub async fn get(self: &Arc<Self>, input: SceneInput, wait: Duration) -> Outcome {
         let id = input.scene.hash().id();
         if let Some(p) = self.read().hit(&id) {
-            return Ok(self.hit(p));
+            return Ok(self.hit_counted(p));
         }
         match self.start(&id, input)? {
             Started::Ready(p) => Ok((p, CacheOutcome::Hit)),

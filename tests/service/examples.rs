@@ -6,8 +6,8 @@
 //!
 //! Compared: the status code, the key set of every object, and every stable value:
 //! strings, booleans and counts exactly, other numbers to within [`TOLERANCE`] (the
-//! examples are rounded to four decimals). Not compared: `timing_us` and `timing_ms`
-//! (only that they are objects), `scene_id` (only that both are 32 hex digits) and scene
+//! examples are rounded to four decimals). Not compared: the times in `timing_us` and
+//! `timing_ms` (only their stages), `scene_id` (only that both are 32 hex digits) and scene
 //! ids inside messages.
 //!
 //! After a change that alters an answer on purpose, run
@@ -61,8 +61,10 @@ fn differences(doc: &Value, real: &Value, at: &str, out: &mut Vec<String>) {
                 let Some(rv) = r.get(k) else { continue };
                 let at = format!("{at}.{k}");
                 if TIMINGS.contains(&k.as_str()) {
-                    if !(dv.is_object() && rv.is_object()) {
-                        out.push(format!("{at}: not an object"));
+                    // The stages are stable, their times are not.
+                    match (dv.as_object(), rv.as_object()) {
+                        (Some(d), Some(r)) if d.keys().eq(r.keys()) => {}
+                        _ => out.push(format!("{at}: stages {dv} documented, {rv} answered")),
                     }
                 } else if k == "scene_id" {
                     if !(is_id(dv) && is_id(rv)) {
