@@ -80,8 +80,11 @@ pub enum ProblemCode {
     InvalidRequest,
     /// 415: the request's `Content-Type` is not `application/json`.
     UnsupportedMediaType,
-    /// 413: the body exceeds the service's size limit.
+    /// 413: the body exceeds the service's size limit (by its `Content-Length`, or as it
+    /// arrives).
     BodyTooLarge,
+    /// 408: the body did not arrive within the service's body-read timeout.
+    RequestTimeout,
     /// 422: the scene is invalid as a whole.
     InvalidScene,
     /// 422: the robot is invalid: unknown preset, bad DH table, limits, radii.
@@ -123,11 +126,12 @@ pub enum ProblemCode {
 
 impl ProblemCode {
     /// Every code, in declaration order.
-    pub const ALL: [ProblemCode; 21] = [
+    pub const ALL: [ProblemCode; 22] = [
         Self::MalformedJson,
         Self::InvalidRequest,
         Self::UnsupportedMediaType,
         Self::BodyTooLarge,
+        Self::RequestTimeout,
         Self::InvalidScene,
         Self::InvalidRobot,
         Self::InvalidObstacle,
@@ -154,6 +158,7 @@ impl ProblemCode {
             Self::InvalidRequest => "invalid_request",
             Self::UnsupportedMediaType => "unsupported_media_type",
             Self::BodyTooLarge => "body_too_large",
+            Self::RequestTimeout => "request_timeout",
             Self::InvalidScene => "invalid_scene",
             Self::InvalidRobot => "invalid_robot",
             Self::InvalidObstacle => "invalid_obstacle",
@@ -180,6 +185,7 @@ impl ProblemCode {
             Self::MalformedJson => 400,
             Self::UnknownScene | Self::NotFound => 404,
             Self::MethodNotAllowed => 405,
+            Self::RequestTimeout => 408,
             Self::BodyTooLarge => 413,
             Self::UnsupportedMediaType => 415,
             Self::InvalidRequest
@@ -206,6 +212,7 @@ impl ProblemCode {
             Self::InvalidRequest => "Invalid request",
             Self::UnsupportedMediaType => "Unsupported media type",
             Self::BodyTooLarge => "Body too large",
+            Self::RequestTimeout => "Request timeout",
             Self::InvalidScene => "Invalid scene",
             Self::InvalidRobot => "Invalid robot",
             Self::InvalidObstacle => "Invalid obstacle",

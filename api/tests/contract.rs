@@ -481,6 +481,7 @@ mod problems {
             ("malformed_json", 400),
             ("unsupported_media_type", 415),
             ("body_too_large", 413),
+            ("request_timeout", 408),
             ("invalid_scene", 422),
             ("invalid_robot", 422),
             ("invalid_obstacle", 422),
