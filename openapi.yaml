@@ -36,6 +36,19 @@ info:
     `scene.obstacles[2].size[1]`). Outcomes are not errors: "no path" is a `200` answer with
     `status: no_path`. Any route answers `404` `not_found` for an unknown path and `405`
     `method_not_allowed` for a method it does not accept.
+
+    **Bodies** are JSON: `Content-Type: application/json` or any `application/*+json` type
+    (RFC 6839 suffix, e.g. `application/vnd.api+json`); anything else is `415`. A body is
+    an object (an array is `422 invalid_request`, whatever its contents), and an integer
+    field takes any integral number, also written `200.0` or `2e2` (JSON Schema's
+    `integer`). A `Content-Length` over the size limit is `413` before any byte of the
+    body is read; a body not received within the body-read timeout is `408`.
+
+    **Connections** (HTTP/1.1): one is closed after an idle time between requests
+    (`--keep-alive-ms`, default 60 s) and when a request's headers take too long from its
+    first byte (`--header-timeout-ms`, 10 s); past the cap on open connections
+    (`--max-connections`) a new one is answered `503 overloaded` (with `Retry-After`) and
+    closed.
 servers:
   - url: http://127.0.0.1:8080
     description: The default `armplan serve --listen` address.
@@ -171,6 +184,7 @@ paths:
                   value:
                     {scene_id: 9f1c2e7a4b3d5e6f8a0b1c2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f7a8b9c0d1e2f, status: building}
         '400': {$ref: '#/components/responses/MalformedJson'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
@@ -433,6 +447,7 @@ paths:
                       planner
         '400': {$ref: '#/components/responses/MalformedJson'}
         '404': {$ref: '#/components/responses/UnknownScene'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
@@ -533,6 +548,7 @@ paths:
                         detail: the start configuration collides with obstacle 0 (box), code: start_invalid, field: 'queries[2].start'}
         '400': {$ref: '#/components/responses/MalformedJson'}
         '404': {$ref: '#/components/responses/UnknownScene'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
@@ -581,6 +597,7 @@ paths:
                     - origin: [4.9655, 10.0022, 19.9949]
                       rotation: [0.072829, -0.525005, 0.846774, 0.045154]
         '400': {$ref: '#/components/responses/MalformedJson'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
@@ -643,6 +660,7 @@ paths:
                       elbow: up
                       shoulder: front
         '400': {$ref: '#/components/responses/MalformedJson'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
@@ -819,7 +837,9 @@ components:
             code: unknown_scene
             field: scene_id
     BodyTooLarge:
-      description: The body exceeds the size limit (`body_too_large`).
+      description: |
+        The body exceeds the size limit (`body_too_large`): by its `Content-Length`
+        (refused before the body is read) or as it arrives. The connection is closed.
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
@@ -827,10 +847,25 @@ components:
             type: urn:armplan:problem:body_too_large
             title: Body too large
             status: 413
-            detail: the body exceeds 4194304 bytes
+            detail: the body exceeds the service's size limit of 4194304 bytes
             code: body_too_large
+    RequestTimeout:
+      description: |
+        The body did not arrive within the body-read timeout (`request_timeout`;
+        `--body-timeout-ms`, default 30 s). The connection is closed.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          example:
+            type: urn:armplan:problem:request_timeout
+            title: Request timeout
+            status: 408
+            detail: the body did not arrive within 30000 ms
+            code: request_timeout
     UnsupportedMediaType:
-      description: The `Content-Type` is not `application/json` (`unsupported_media_type`).
+      description: |
+        The `Content-Type` is not JSON (`unsupported_media_type`): neither
+        `application/json` nor an `application/*+json` type (RFC 6839).
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
@@ -838,7 +873,7 @@ components:
             type: urn:armplan:problem:unsupported_media_type
             title: Unsupported media type
             status: 415
-            detail: 'expected Content-Type: application/json'
+            detail: 'expected Content-Type: application/json (or an application/*+json type)'
             code: unsupported_media_type
     ValidationFailed:
       description: |
@@ -1544,7 +1579,7 @@ components:
     ProblemCode:
       description: |
         Stable codes and their statuses: 400 `malformed_json`; 404 `unknown_scene`,
-        `not_found`; 405 `method_not_allowed`; 413 `body_too_large`; 415
+        `not_found`; 405 `method_not_allowed`; 408 `request_timeout`; 413 `body_too_large`; 415
         `unsupported_media_type`; 422 `invalid_request`, `invalid_scene`, `invalid_robot`,
         `invalid_obstacle`, `invalid_params`, `invalid_joints`, `invalid_position`,
         `start_invalid`, `goal_invalid`, `unreachable`, `scene_failed`, `limit_exceeded`;
@@ -1555,6 +1590,7 @@ components:
         - invalid_request
         - unsupported_media_type
         - body_too_large
+        - request_timeout
         - invalid_scene
         - invalid_robot
         - invalid_obstacle

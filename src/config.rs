@@ -4,10 +4,11 @@
 //! [`Config::default`] is what `armplan serve` runs with when nothing is given, so tests and
 //! the binary share one set of defaults.
 
-use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::time::Duration;
 
-use clap::{Args, ValueEnum};
+use clap::builder::BoolishValueParser;
+use clap::{ArgAction, Args, ValueEnum};
 
 /// One GiB.
 const GIB: u64 = 1 << 30;
@@ -84,6 +85,36 @@ impl Faults {
     }
 }
 
+/// How long a connection may take over each part of an exchange, and how many may be
+/// open at once (the accept loop of [`crate::serve`] enforces them).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct HttpLimits {
+    /// From the first byte of a request to the end of its headers; past it the
+    /// connection is closed.
+    pub header_read: Duration,
+    /// How long a connection may sit idle (no request in progress, no byte of the next
+    /// one received) before it is closed; counted from the accept or from the end of the
+    /// last answer.
+    pub keep_alive: Duration,
+    /// From the end of the headers to the last byte of a JSON body; past it the answer
+    /// is `408 request_timeout` and the connection is closed.
+    pub body_read: Duration,
+    /// Open connections at most; one accepted past it is answered `503 overloaded` and
+    /// closed at once.
+    pub max_connections: usize,
+}
+
+impl Default for HttpLimits {
+    fn default() -> Self {
+        Self {
+            header_read: Duration::from_secs(10),
+            keep_alive: Duration::from_secs(60),
+            body_read: Duration::from_secs(30),
+            max_connections: 1024,
+        }
+    }
+}
+
 /// Everything the service needs to run.
 #[derive(Clone, Debug)]
 pub struct Config {
@@ -105,6 +136,8 @@ pub struct Config {
     pub retry_after_s: u64,
     /// Injected faults (tests only; ignored by release builds).
     pub faults: Faults,
+    /// Connection timeouts and cap.
+    pub http: HttpLimits,
 }
 
 impl Default for Config {
@@ -119,6 +152,7 @@ impl Default for Config {
             plan_queue: 256,
             retry_after_s: 2,
             faults: Faults::default(),
+            http: HttpLimits::default(),
         }
     }
 }
@@ -131,15 +165,17 @@ fn default_parallelism() -> usize {
 /// variable; a flag wins over the variable.
 #[derive(Args, Clone, Debug)]
 pub struct ServeArgs {
-    /// Address to listen on.
-    #[arg(long, env = "ARMPLAN_LISTEN", default_value = "127.0.0.1:8080")]
-    pub listen: SocketAddr,
+    /// Address to listen on: `IP:PORT` or `HOST:PORT` (a host name is resolved; the
+    /// first address that binds is used).
+    #[arg(long, env = "ARMPLAN_LISTEN", default_value = "127.0.0.1:8080", value_parser = parse_listen)]
+    pub listen: String,
     /// Directory of the roadmap store (created if missing). An unwritable directory
     /// degrades the service to memory-only, with a warning.
     #[arg(long, env = "ARMPLAN_DATA_DIR", default_value = "./data")]
     pub data_dir: PathBuf,
-    /// Keep prepared roadmaps in memory only (no store).
-    #[arg(long, env = "ARMPLAN_NO_STORE")]
+    /// Keep prepared roadmaps in memory only (no store). The variable takes `1`/`0`,
+    /// `true`/`false`, `yes`/`no`, `on`/`off` (any case).
+    #[arg(long, env = "ARMPLAN_NO_STORE", action = ArgAction::SetTrue, value_parser = BoolishValueParser::new())]
     pub no_store: bool,
     /// Byte budget of the in-memory roadmap cache. The default, 4 GiB, holds about forty
     /// paper-size roadmaps (2,000 samples: ~96 MB of tables each) and leaves most of a
@@ -184,13 +220,31 @@ pub struct ServeArgs {
     /// Plan requests that may wait for a slot before new ones are refused (503).
     #[arg(long, env = "ARMPLAN_PLAN_QUEUE", default_value_t = 256)]
     pub plan_queue: usize,
+    /// Longest time from a request's first byte to the end of its headers (milliseconds);
+    /// past it the connection is closed.
+    #[arg(long, env = "ARMPLAN_HEADER_TIMEOUT_MS", default_value_t = millis(HttpLimits::default().header_read))]
+    pub header_timeout_ms: u64,
+    /// Longest idle time of a connection between requests (milliseconds); past it the
+    /// connection is closed.
+    #[arg(long, env = "ARMPLAN_KEEP_ALIVE_MS", default_value_t = millis(HttpLimits::default().keep_alive))]
+    pub keep_alive_ms: u64,
+    /// Longest time to receive a request body (milliseconds); past it the answer is
+    /// `408 request_timeout`.
+    #[arg(long, env = "ARMPLAN_BODY_TIMEOUT_MS", default_value_t = millis(HttpLimits::default().body_read))]
+    pub body_timeout_ms: u64,
+    /// Most open connections; past it a new one is answered `503 overloaded` and closed.
+    /// Keep it under the process's open-file limit (`ulimit -n`), which also covers the
+    /// store's files.
+    #[arg(long, env = "ARMPLAN_MAX_CONNECTIONS", default_value_t = HttpLimits::default().max_connections)]
+    pub max_connections: usize,
     /// Log line format.
     #[arg(long, env = "ARMPLAN_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
 }
 
 impl ServeArgs {
-    /// The service configuration these flags describe (zero concurrencies count as 1).
+    /// The service configuration these flags describe (zero concurrencies, timeouts and
+    /// connection caps count as the smallest value, 1).
     pub fn config(&self) -> Config {
         let d = Config::default();
         Config {
@@ -212,6 +266,39 @@ impl ServeArgs {
             plan_queue: self.plan_queue,
             retry_after_s: d.retry_after_s,
             faults: Faults::from_env(),
+            http: HttpLimits {
+                header_read: Duration::from_millis(self.header_timeout_ms.max(1)),
+                keep_alive: Duration::from_millis(self.keep_alive_ms.max(1)),
+                body_read: Duration::from_millis(self.body_timeout_ms.max(1)),
+                max_connections: self.max_connections.clamp(1, u32::MAX as usize),
+            },
         }
+    }
+}
+
+const fn millis(d: Duration) -> u64 {
+    d.as_secs() * 1000 + d.subsec_millis() as u64
+}
+
+/// `--listen`: `IP:PORT`, `[IPv6]:PORT` or `HOST:PORT` with a numeric port. Host names are
+/// resolved when the server binds, not here.
+///
+/// # Errors
+/// A message naming the expected form.
+fn parse_listen(s: &str) -> Result<String, String> {
+    if s.parse::<std::net::SocketAddr>().is_ok() {
+        return Ok(s.to_owned());
+    }
+    let bad =
+        || format!("`{s}` is not HOST:PORT (e.g. 127.0.0.1:8080, [::1]:8080, localhost:8080)");
+    let (host, port) = s.rsplit_once(':').ok_or_else(bad)?;
+    let plain_host = !host.is_empty()
+        && host
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'.' || b == b'_');
+    if plain_host && port.parse::<u16>().is_ok() {
+        Ok(s.to_owned())
+    } else {
+        Err(bad())
     }
 }

@@ -18,6 +18,8 @@
 //! - [`exec`]: bounded blocking pools and cancel-on-drop.
 //! - [`metrics`]: the Prometheus registry.
 //! - [`telemetry`]: logs, request ids, per-request observation.
+//! - [`server`]: the accept loop: connection timeouts, connection cap, shutdown.
+//! - [`lock`]: one server process per data directory.
 //!
 //! ```no_run
 //! # async fn run() -> std::io::Result<()> {
@@ -34,8 +36,10 @@ pub mod convert;
 pub mod error;
 pub mod exec;
 pub mod extract;
+pub mod lock;
 pub mod metrics;
 pub mod routes;
+pub mod server;
 pub mod store;
 pub mod telemetry;
 
@@ -188,6 +192,10 @@ pub fn app(state: AppState) -> axum::Router {
 /// connections, lets in-flight requests finish, cancels builds nobody waits for any more
 /// and waits (at most [`SHUTDOWN_FLUSH`]) for store writes.
 ///
+/// Connections are held to the configuration's [`config::HttpLimits`]: header-read and
+/// keep-alive idle timeouts, a body-read deadline, and a cap on open connections (past it
+/// a new connection is answered `503 overloaded` and closed); see [`server`].
+///
 /// # Errors
 /// I/O errors of the listener.
 pub async fn serve(
@@ -197,13 +205,18 @@ pub async fn serve(
 ) -> std::io::Result<()> {
     let signal_state = state.clone();
     let app = app(state.clone());
-    axum::serve(listener, app)
-        .with_graceful_shutdown(async move {
+    server::run(
+        listener,
+        app,
+        state.config().http.clone(),
+        state.config().retry_after_s,
+        async move {
             shutdown.await;
             signal_state.begin_shutdown();
             tracing::info!("shutting down: finishing requests in flight");
-        })
-        .await?;
+        },
+    )
+    .await?;
     state.cache().cancel_builds();
     if !state.cache().flush(SHUTDOWN_FLUSH).await {
         tracing::warn!("builds or store writes were still running at shutdown");

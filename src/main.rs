@@ -53,21 +53,36 @@ fn main() -> anyhow::Result<()> {
 fn serve(args: ServeArgs) -> anyhow::Result<()> {
     armplan::telemetry::init(args.log_format);
     let config = args.config();
+    // Before the store opens (it deletes stale temporary files) and before binding: a
+    // second process on the same directory must leave the first one's files alone.
+    let _lock = match config.data_dir.as_deref() {
+        Some(dir) => armplan::lock::DataDirLock::acquire(dir).inspect_err(|e| {
+            tracing::error!(error = %e, "cannot start");
+        })?,
+        None => None,
+    };
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
         .context("starting the async runtime")?;
     runtime.block_on(async move {
-        let listener = tokio::net::TcpListener::bind(args.listen)
+        let listener = tokio::net::TcpListener::bind(args.listen.as_str())
             .await
             .with_context(|| format!("binding {}", args.listen))?;
+        let data_dir = config.data_dir.as_deref().map_or_else(
+            || "none (memory only)".to_owned(),
+            |d| d.display().to_string(),
+        );
+        let cache_bytes = config.cache_bytes;
+        // Opens the store: its warnings (an unusable data directory) come before the
+        // line that says the server is up.
+        let state = armplan::AppState::new(config);
         tracing::info!(
             listen = %listener.local_addr()?,
-            data_dir = ?config.data_dir,
-            cache_bytes = config.cache_bytes,
+            data_dir = %data_dir,
+            cache_bytes,
             "armplan listening"
         );
-        let state = armplan::AppState::new(config);
         armplan::serve(listener, state, armplan::shutdown_signal())
             .await
             .context("serving")

@@ -4,7 +4,9 @@
 //! default `info`). [`observe`] is the middleware every request passes: it takes the
 //! client's `x-request-id` (when it is short printable ASCII) or makes one, runs the
 //! request inside a span carrying the id, method and route pattern, echoes the id in the
-//! response, records the request metrics, and logs the outcome.
+//! response, records the request metrics, and logs one line per request: `request` with
+//! `method`, `route` (the pattern, e.g. `/v1/scenes/{scene_id}`, or `unmatched`),
+//! `status`, `duration_ms` and `request_id`, at `info` (`warn` for a `5xx`).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
@@ -71,18 +73,17 @@ pub async fn observe(State(state): State<AppState>, req: Request, next: Next) ->
         .to_owned();
     let method = req.method().as_str().to_owned();
     let span = tracing::info_span!("request", id = %id, method = %method, route = %route);
-    let mut response = next.run(req).instrument(span.clone()).await;
+    let mut response = next.run(req).instrument(span).await;
     let elapsed = started.elapsed();
     let status = response.status().as_u16();
     state.metrics().request(&route, &method, status, elapsed);
-    span.in_scope(|| {
-        let us = elapsed.as_micros() as u64;
-        if status >= 500 {
-            tracing::warn!(status, us, "request finished");
-        } else {
-            tracing::debug!(status, us, "request finished");
-        }
-    });
+    // Microsecond resolution, printed in milliseconds (e.g. `12.345`).
+    let duration_ms = elapsed.as_micros() as f64 / 1000.0;
+    if status >= 500 {
+        tracing::warn!(method = %method, route = %route, status, duration_ms, request_id = %id, "request");
+    } else {
+        tracing::info!(method = %method, route = %route, status, duration_ms, request_id = %id, "request");
+    }
     if let Ok(v) = HeaderValue::from_str(&id) {
         response.headers_mut().insert(REQUEST_ID, v);
     }

@@ -20,6 +20,7 @@ use axum::routing::{get, post};
 
 use crate::AppState;
 use crate::error::Error;
+use crate::extract::BodyPolicy;
 
 /// Every route: `(method, path pattern)`.
 pub const ROUTES: &[(&str, &str)] = &[
@@ -40,8 +41,7 @@ pub const ROUTES: &[(&str, &str)] = &[
 
 /// The service's router over `state`.
 pub fn router(state: AppState) -> Router {
-    let body_limit = state.config().limits.body_bytes;
-    Router::new()
+    let routes = Router::new()
         .route("/v1/scenes", post(scenes::create))
         .route(
             "/v1/scenes/{scene_id}",
@@ -55,20 +55,45 @@ pub fn router(state: AppState) -> Router {
         .route("/healthz", get(health::healthz))
         .route("/readyz", get(health::readyz))
         .route("/metrics", get(metrics::metrics))
-        .merge(web::router())
+        .merge(web::router());
+    layered(routes, state)
+}
+
+/// `routes` with the service's fallbacks and request layers, outermost first:
+/// - [`crate::telemetry::observe`]: request id, span, metrics, the request's log line;
+/// - panic catching: a handler's panic is a `500 internal` answered (and logged) inside
+///   the request's span, so it carries `x-request-id` and is counted like any answer;
+/// - the body policy ([`BodyPolicy`]: size limit, also from `Content-Length`, and read
+///   deadline) and axum's streaming body limit.
+///
+/// [`router`] is this over the service's routes; tests wrap routes of their own (one that
+/// panics, say) to check the layers.
+pub fn layered(routes: Router<AppState>, state: AppState) -> Router {
+    let policy = BodyPolicy {
+        max_bytes: state.config().limits.body_bytes,
+        read_timeout: state.config().http.body_read,
+    };
+    routes
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
-        .layer(DefaultBodyLimit::max(body_limit))
+        .layer(DefaultBodyLimit::max(policy.max_bytes))
+        .layer(axum::Extension(policy))
+        .layer(tower_http::catch_panic::CatchPanicLayer::custom(panicked))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
             crate::telemetry::observe,
         ))
-        .layer(tower_http::catch_panic::CatchPanicLayer::custom(
-            |_: Box<dyn std::any::Any + Send>| {
-                Error::internal("a handler panicked").into_response()
-            },
-        ))
         .with_state(state)
+}
+
+/// The answer to a handler's panic (logged with its message by [`Error`]).
+fn panicked(payload: Box<dyn std::any::Any + Send>) -> axum::response::Response {
+    let message = payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".to_owned());
+    Error::internal(format!("a handler panicked: {message}")).into_response()
 }
 
 async fn not_found(method: Method, uri: Uri) -> Error {
@@ -79,29 +104,32 @@ async fn not_found(method: Method, uri: Uri) -> Error {
 }
 
 async fn method_not_allowed(method: Method, uri: Uri) -> axum::response::Response {
-    let allowed = allowed_methods(uri.path());
-    let mut response = Error::client(
-        ProblemCode::MethodNotAllowed,
+    let allowed = allowed_methods(uri.path()).join(", ");
+    let detail = if allowed.is_empty() {
+        format!("{} does not accept {method}", uri.path())
+    } else {
         format!(
-            "{} does not accept {method}; it accepts {}",
-            uri.path(),
-            allowed.join(", ")
-        ),
-    )
-    .into_response();
-    if let Ok(v) = axum::http::HeaderValue::from_str(&allowed.join(", ")) {
+            "{} does not accept {method}; it accepts {allowed}",
+            uri.path()
+        )
+    };
+    let mut response = Error::client(ProblemCode::MethodNotAllowed, detail).into_response();
+    if let Ok(v) = axum::http::HeaderValue::from_str(&allowed) {
         response.headers_mut().insert(axum::http::header::ALLOW, v);
     }
     response
 }
 
 /// The methods [`ROUTES`] has for `path` (a `{param}` matches any one segment; `GET`
-/// implies `HEAD`).
+/// implies `HEAD`). Linear in the number of routes.
 fn allowed_methods(path: &str) -> Vec<&'static str> {
-    let segments: Vec<&str> = path.trim_end_matches('/').split('/').collect();
+    // "/" has no segments, "/v1/plan" two; a trailing slash adds none.
+    let split =
+        |p: &'static str| -> Vec<&'static str> { p.split('/').filter(|s| !s.is_empty()).collect() };
+    let segments: Vec<&str> = path.split('/').filter(|s| !s.is_empty()).collect();
     let mut methods = Vec::new();
     for (method, pattern) in ROUTES {
-        let pat: Vec<&str> = pattern.split('/').collect();
+        let pat = split(pattern);
         let matches = pat.len() == segments.len()
             && pat
                 .iter()
@@ -115,4 +143,19 @@ fn allowed_methods(path: &str) -> Vec<&'static str> {
         }
     }
     methods
+}
+
+#[cfg(test)]
+mod tests {
+    use super::allowed_methods;
+
+    #[test]
+    fn allowed_methods_of_every_kind_of_path() {
+        assert_eq!(allowed_methods("/"), ["GET", "HEAD"]);
+        assert_eq!(allowed_methods("/v1/plan"), ["POST"]);
+        assert_eq!(allowed_methods("/v1/plan/"), ["POST"]);
+        assert_eq!(allowed_methods("/v1/scenes/abc"), ["GET", "HEAD", "DELETE"]);
+        assert_eq!(allowed_methods("/assets/x.js"), ["GET", "HEAD"]);
+        assert!(allowed_methods("/nothing/here/at/all").is_empty());
+    }
 }

@@ -343,3 +343,201 @@ async fn build_timeout_and_overload_are_503_with_retry_after() {
     assert_eq!(r.status, 200);
     assert_eq!(r.body["cache"], "hit");
 }
+
+/// A raw `POST` with `content_type` and `body` text.
+fn raw_post(uri: &str, content_type: &str, body: &str) -> Request<Body> {
+    Request::builder()
+        .method("POST")
+        .uri(uri)
+        .header("content-type", content_type)
+        .body(Body::from(body.to_owned()))
+        .unwrap()
+}
+
+#[tokio::test]
+async fn method_not_allowed_on_the_root_lists_its_methods() {
+    let (app, _) = service(config(None));
+    let r = call(&app, "POST", "/", None).await;
+    is_problem(&r, 405, "method_not_allowed");
+    assert_eq!(r.headers["allow"], "GET, HEAD");
+    assert_eq!(
+        r.body["detail"],
+        "/ does not accept POST; it accepts GET, HEAD"
+    );
+    let r = call(&app, "DELETE", "/assets/x.js", None).await;
+    assert_eq!(r.headers["allow"], "GET, HEAD");
+    let r = call(&app, "PUT", "/v1/scenes/abc", None).await;
+    assert_eq!(r.headers["allow"], "GET, HEAD, DELETE");
+}
+
+#[tokio::test]
+async fn an_object_is_never_read_from_an_array() {
+    let (app, _) = service(config(None));
+    for (uri, body) in [
+        ("/v1/fk", r#"["pi-5dof", [0, 1, 0, 0, 0]]"#),
+        ("/v1/ik", r#"["pi-5dof", [10, 0, 10]]"#),
+        ("/v1/scenes", r#"["pi-5dof"]"#),
+        (
+            "/v1/plan",
+            r#"[null, null, {"joints": [0]}, {"joints": [0]}]"#,
+        ),
+    ] {
+        let r = send(&app, raw_post(uri, "application/json", body)).await;
+        is_problem(&r, 422, "invalid_request");
+        assert!(
+            r.body["detail"].as_str().unwrap().contains("sequence"),
+            "{uri}: {:?}",
+            r.body
+        );
+    }
+    // Nested objects too: an endpoint, the roadmap parameters.
+    let r = send(
+        &app,
+        raw_post(
+            "/v1/plan",
+            "application/json",
+            r#"{"scene_id": "x", "start": [[0, 1, 0, 0, 0]], "goal": {"joints": [0, 1, 0, 0, 0]}}"#,
+        ),
+    )
+    .await;
+    is_problem(&r, 422, "invalid_request");
+    assert_eq!(r.field(), "start");
+    let r = send(
+        &app,
+        raw_post(
+            "/v1/scenes",
+            "application/json",
+            r#"{"robot": "pi-5dof", "roadmap": [100, 1]}"#,
+        ),
+    )
+    .await;
+    is_problem(&r, 422, "invalid_request");
+    assert_eq!(r.field(), "roadmap");
+}
+
+#[tokio::test]
+async fn json_media_types_by_rfc_6839_suffix() {
+    let (app, _) = service(config(None));
+    let fk = r#"{"robot": "pi-5dof", "joints": [0, 1, 0, 0, 0]}"#;
+    for ct in [
+        "application/json",
+        "application/json; charset=utf-8",
+        "APPLICATION/JSON",
+        "application/vnd.api+json",
+        "application/merge-patch+json",
+    ] {
+        let r = send(&app, raw_post("/v1/fk", ct, fk)).await;
+        assert_eq!(r.status, 200, "{ct}: {:?}", r.body);
+    }
+    for ct in [
+        "text/json",
+        "text/plain",
+        "application/jsonx",
+        "application/+json",
+        "application/x-www-form-urlencoded",
+        "multipart/form-data",
+        "application/json-seq",
+    ] {
+        let r = send(&app, raw_post("/v1/fk", ct, fk)).await;
+        is_problem(&r, 415, "unsupported_media_type");
+    }
+}
+
+#[tokio::test]
+async fn integral_floats_are_integers() {
+    let (app, _) = service(config(None));
+    let scene_id = |body: &str| {
+        let app = app.clone();
+        let req = raw_post("/v1/scenes", "application/json", body);
+        let body = body.to_owned();
+        async move {
+            let r = send(&app, req).await;
+            assert!(
+                [200, 202].contains(&r.status.as_u16()),
+                "{body}: {:?}",
+                r.body
+            );
+            r.body["scene_id"].as_str().unwrap().to_owned()
+        }
+    };
+    // `samples` and `seed` written as integers, as floats, in exponent form: one scene.
+    let plain = scene_id(r#"{"robot": "pi-5dof", "roadmap": {"samples": 50, "seed": 7}}"#).await;
+    for body in [
+        r#"{"robot": "pi-5dof", "roadmap": {"samples": 50.0, "seed": 7.0}}"#,
+        r#"{"robot": "pi-5dof", "roadmap": {"samples": 5e1, "seed": 0.7e1}}"#,
+        r#"{"robot": "pi-5dof", "roadmap": {"samples": 5.0E+1, "seed": 700e-2}}"#,
+    ] {
+        assert_eq!(scene_id(body).await, plain, "{body}");
+    }
+    // Mesh indices inside an internally tagged obstacle (read from a buffer); float
+    // fields keep their bits (`-0.0` stays `-0.0`).
+    let mesh = |t: &str, z: &str| {
+        format!(
+            r#"{{"robot": "pi-5dof", "roadmap": {{"samples": 50}}, "obstacles": [{{"type": "mesh",
+               "vertices": [[20, 0, {z}], [21, 0, 0], [20, 1, 0]], "triangles": [{t}]}}]}}"#
+        )
+    };
+    let ints = scene_id(&mesh("[0, 1, 2]", "0")).await;
+    assert_eq!(scene_id(&mesh("[0.0, 1e0, 2.0]", "0.0")).await, ints);
+    let parsed: armplan_api::Scene =
+        armplan::extract::parse(mesh("[0, 1, 2.0]", "-0.0").as_bytes()).unwrap();
+    let armplan_api::Obstacle::Mesh { vertices, .. } = &parsed.obstacles[0] else {
+        panic!("{parsed:?}");
+    };
+    assert_eq!(vertices[0][2].to_bits(), (-0.0f64).to_bits());
+    // Still refused: a fraction, a negative, out of range.
+    for (body, field) in [
+        (
+            r#"{"robot": "pi-5dof", "roadmap": {"samples": 50.5}}"#,
+            "roadmap.samples",
+        ),
+        (
+            r#"{"robot": "pi-5dof", "roadmap": {"seed": -1.0}}"#,
+            "roadmap.seed",
+        ),
+        (
+            r#"{"robot": "pi-5dof", "roadmap": {"seed": 1e20}}"#,
+            "roadmap.seed",
+        ),
+    ] {
+        let r = send(&app, raw_post("/v1/scenes", "application/json", body)).await;
+        is_problem(&r, 422, "invalid_request");
+        assert_eq!(r.field(), field, "{body}");
+    }
+    // An option of a plan, and the IK grid.
+    let r = send(
+        &app,
+        raw_post(
+            "/v1/ik",
+            "application/json",
+            r#"{"robot": "pi-5dof", "position": [10, 0, 10], "phi_grid": 8.0}"#,
+        ),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{:?}", r.body);
+}
+
+#[tokio::test]
+async fn a_content_length_over_the_limit_is_413_from_the_header() {
+    let (app, _) = service(Config {
+        limits: Limits {
+            body_bytes: 1024,
+            ..Limits::default()
+        },
+        ..config(None)
+    });
+    // The header says more than the limit; the body (which would fit) is not read.
+    let req = Request::builder()
+        .method("POST")
+        .uri("/v1/fk")
+        .header("content-type", "application/json")
+        .header("content-length", "5000")
+        .body(Body::from(
+            r#"{"robot": "pi-5dof", "joints": [0, 1, 0, 0, 0]}"#,
+        ))
+        .unwrap();
+    let r = send(&app, req).await;
+    is_problem(&r, 413, "body_too_large");
+    assert_eq!(r.headers["connection"], "close");
+    assert!(r.headers.contains_key("x-request-id"));
+}

@@ -6,6 +6,7 @@ mod common;
 mod cache;
 mod contract;
 mod definition;
+mod edge;
 mod errors;
 mod faults;
 mod fuzz;
