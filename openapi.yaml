@@ -46,6 +46,19 @@ info:
     `scene.obstacles[2].size[1]`). Outcomes are not errors: "no path" is a `200` answer with
     `status: no_path`. Any route answers `404` `not_found` for an unknown path and `405`
     `method_not_allowed` for a method it does not accept.
+
+    **Bodies** are JSON: `Content-Type: application/json` or any `application/*+json` type
+    (RFC 6839 suffix, e.g. `application/vnd.api+json`); anything else is `415`. A body is
+    an object (an array is `422 invalid_request`, whatever its contents), and an integer
+    field takes any integral number, also written `200.0` or `2e2` (JSON Schema's
+    `integer`). A `Content-Length` over the size limit is `413` before any byte of the
+    body is read; a body not received within the body-read timeout is `408`.
+
+    **Connections** (HTTP/1.1): one is closed after an idle time between requests
+    (`--keep-alive-ms`, default 60 s) and when a request's headers take too long from its
+    first byte (`--header-timeout-ms`, 10 s); past the cap on open connections
+    (`--max-connections`) a new one is answered `503 overloaded` (with `Retry-After`) and
+    closed.
 servers:
   - url: http://127.0.0.1:8080
     description: The default `armplan serve --listen` address.
@@ -312,6 +325,7 @@ paths:
                       "scene_id": "a41338e832ef01744b80fa2bc92fb98c"
                     }
         '400': {$ref: '#/components/responses/MalformedJson'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
@@ -1056,6 +1070,7 @@ paths:
                     }
         '400': {$ref: '#/components/responses/MalformedJson'}
         '404': {$ref: '#/components/responses/UnknownScene'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
@@ -1494,6 +1509,7 @@ paths:
                     }
         '400': {$ref: '#/components/responses/MalformedJson'}
         '404': {$ref: '#/components/responses/UnknownScene'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
@@ -1623,6 +1639,7 @@ paths:
                       ]
                     }
         '400': {$ref: '#/components/responses/MalformedJson'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
@@ -1734,6 +1751,7 @@ paths:
                       ]
                     }
         '400': {$ref: '#/components/responses/MalformedJson'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/BodyTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/ValidationFailed'}
@@ -1916,7 +1934,9 @@ components:
             code: unknown_scene
             field: scene_id
     BodyTooLarge:
-      description: The body exceeds the size limit (`body_too_large`).
+      description: |
+        The body exceeds the size limit (`body_too_large`): by its `Content-Length`
+        (refused before the body is read) or as it arrives. The connection is closed.
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
@@ -1924,10 +1944,25 @@ components:
             type: urn:armplan:problem:body_too_large
             title: Body too large
             status: 413
-            detail: the body exceeds 4194304 bytes
+            detail: the body exceeds the service's size limit of 4194304 bytes
             code: body_too_large
+    RequestTimeout:
+      description: |
+        The body did not arrive within the body-read timeout (`request_timeout`;
+        `--body-timeout-ms`, default 30 s). The connection is closed.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          example:
+            type: urn:armplan:problem:request_timeout
+            title: Request timeout
+            status: 408
+            detail: the body did not arrive within 30000 ms
+            code: request_timeout
     UnsupportedMediaType:
-      description: The `Content-Type` is not `application/json` (`unsupported_media_type`).
+      description: |
+        The `Content-Type` is not JSON (`unsupported_media_type`): neither
+        `application/json` nor an `application/*+json` type (RFC 6839).
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
@@ -1935,7 +1970,7 @@ components:
             type: urn:armplan:problem:unsupported_media_type
             title: Unsupported media type
             status: 415
-            detail: 'expected Content-Type: application/json'
+            detail: 'expected Content-Type: application/json (or an application/*+json type)'
             code: unsupported_media_type
     ValidationFailed:
       description: |
@@ -2697,7 +2732,7 @@ components:
     ProblemCode:
       description: |
         Stable codes and their statuses: 400 `malformed_json`; 404 `unknown_scene`,
-        `not_found`; 405 `method_not_allowed`; 413 `body_too_large`; 415
+        `not_found`; 405 `method_not_allowed`; 408 `request_timeout`; 413 `body_too_large`; 415
         `unsupported_media_type`; 422 `invalid_request`, `invalid_scene`, `invalid_robot`,
         `invalid_obstacle`, `invalid_params`, `invalid_joints`, `invalid_position`,
         `start_invalid`, `goal_invalid`, `unreachable`, `scene_failed`, `limit_exceeded`;
@@ -2708,6 +2743,7 @@ components:
         - invalid_request
         - unsupported_media_type
         - body_too_large
+        - request_timeout
         - invalid_scene
         - invalid_robot
         - invalid_obstacle

@@ -7,6 +7,7 @@ mod builds;
 mod cache;
 mod contract;
 mod definition;
+mod edge;
 mod errors;
 mod examples;
 mod faults;
