@@ -1,17 +1,17 @@
 //! Helpers shared by the service tests: apps over temporary data directories, requests
-//! through `oneshot`, the paper scene at a chosen sample count, and an independent
-//! re-check of every returned path.
+//! through `oneshot`, the paper scene at a chosen sample count (the test kit's fixtures),
+//! and the test kit's independent oracle for every returned path.
 
 use std::path::Path;
 
 use armplan::AppState;
 use armplan::config::Config;
+use armplan_testkit::{fixtures, oracle};
 use axum::Router;
 use axum::body::Body;
 use axum::http::{HeaderMap, Request, StatusCode};
 use http_body_util::BodyExt;
 use serde_json::{Value, json};
-use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tower::ServiceExt;
 
 /// Samples of the small paper scenes most tests use (fast builds).
@@ -31,23 +31,19 @@ pub fn service(config: Config) -> (Router, AppState) {
     (armplan::app(state.clone()), state)
 }
 
-/// The paper's scene (robot, box) with `samples` samples.
+/// The paper's scene (robot, box) with `samples` samples (the test kit's fixture).
 pub fn paper(samples: usize) -> Value {
-    json!({
-        "robot": "pi-5dof",
-        "obstacles": [{"type": "box", "center": [6.5, 15.5, 9.0], "size": [10, 13, 10]}],
-        "roadmap": {"samples": samples, "seed": 1}
-    })
+    fixtures::paper(samples)
 }
 
 /// The paper's start configuration.
 pub fn paper_start() -> Value {
-    json!({"joints": [1.11, 1.23, -0.13, -4.07, 0.0]})
+    fixtures::paper_start()
 }
 
 /// The paper's goal configuration.
 pub fn paper_goal() -> Value {
-    json!({"joints": [1.57, 1.02, -1.82, -1.82, 0.0]})
+    fixtures::paper_goal()
 }
 
 /// A response: status, headers, body (JSON when it parses, else a string).
@@ -113,65 +109,33 @@ pub async fn plan_paper_query(app: &Router, scene: &Value) -> Reply {
     .await
 }
 
-/// Re-checks a returned path against `scene` with the core's checker (not the planner):
-/// at least two waypoints, each within limits and collision-free, each motion between
-/// consecutive waypoints certified, and each reported position the waypoint's FK.
+/// Re-checks a returned path against `scene` with the test kit's independent dense
+/// oracle (`armplan_testkit::oracle`: its own FK from the DH table, its own distances, no
+/// code of the core): at least two waypoints within limits, each reported position the
+/// waypoint's FK, and every segment sampled every 0.005 rad collision-free.
 pub fn check_path(scene: &Value, path: &Value) {
-    let wire: armplan_api::Scene = serde_json::from_value(scene.clone()).unwrap();
-    let input =
-        armplan::convert::scene(&wire, "", &armplan::config::Limits::default(), u64::MAX).unwrap();
-    let checker = input.scene.checker().unwrap();
-    let robot = checker.robot();
-    let waypoints = path["waypoints"].as_array().expect("waypoints");
-    assert!(waypoints.len() >= 2, "a path has at least two waypoints");
-    let joints: Vec<Vec<f64>> = waypoints
-        .iter()
-        .map(|w| serde_json::from_value(w["joints"].clone()).unwrap())
-        .collect();
-    for (w, q) in waypoints.iter().zip(&joints) {
-        assert!(robot.within_limits(q), "waypoint out of limits: {q:?}");
-        assert!(checker.is_valid(q), "waypoint in collision: {q:?}");
-        let p: [f64; 3] = serde_json::from_value(w["position"].clone()).unwrap();
-        let e = robot.end_effector(q);
-        assert!((e - armplan_core::math::Point3::from(p)).norm() < 1e-9);
-    }
-    for pair in joints.windows(2) {
-        assert!(
-            checker.check_motion(&pair[0], &pair[1]),
-            "motion {:?} -> {:?} collides",
-            pair[0],
-            pair[1]
-        );
+    oracle::assert_path(scene, path);
+}
+
+/// As [`check_path`], and the path runs from `start` to `goal` (joints, or a position
+/// within `tolerance`).
+pub fn check_query_path(scene: &Value, path: &Value, start: &Value, goal: &Value, tolerance: f64) {
+    let oracle = oracle::Oracle::new(scene).expect("the oracle reads the scene");
+    if let Err(e) = oracle.verify_query(path, start, goal, tolerance) {
+        panic!("the oracle rejects the path: {e}\npath: {path}");
     }
 }
 
-/// One HTTP/1.1 request on a fresh connection; the status and the body.
+/// One HTTP/1.1 request on a fresh connection (the test kit's client); the status and
+/// the body.
 pub async fn http(
     addr: std::net::SocketAddr,
     method: &str,
     path: &str,
     body: Option<&Value>,
 ) -> (u16, String) {
-    let mut stream = tokio::net::TcpStream::connect(addr).await.unwrap();
-    let body = body.map(|b| b.to_string()).unwrap_or_default();
-    let head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\
-         Content-Type: application/json\r\nContent-Length: {}\r\n\r\n",
-        body.len()
-    );
-    stream.write_all(head.as_bytes()).await.unwrap();
-    stream.write_all(body.as_bytes()).await.unwrap();
-    let mut out = Vec::new();
-    stream.read_to_end(&mut out).await.unwrap();
-    let text = String::from_utf8_lossy(&out).into_owned();
-    let status = text
-        .split(' ')
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0);
-    let body = text
-        .split_once("\r\n\r\n")
-        .map_or("", |(_, b)| b)
-        .to_owned();
-    (status, body)
+    let a = armplan_testkit::http::request(addr, method, path, body)
+        .await
+        .unwrap_or_else(|e| panic!("{method} {path}: {e}"));
+    (a.status, a.text())
 }
