@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # THE test command of armplan (CI runs exactly this, via .ci/run).
 #
-#  1. format, lints, the workspace's tests; the fuzz test of request bodies on its own, so
-#     that its execution count shows (docs/reliability.md);
+#  1. format, lints, the workspace's tests; the tests that need root (tmpfs mounts,
+#     `#[ignore]`d in a plain `cargo test`) with `--ignored`; the fuzz test of request
+#     bodies on its own, so that its execution count shows (docs/reliability.md);
 #  2. the release build, as the Dockerfile builds it;
 #  3. the server started as the Dockerfile runs it (loopback, free port, temp data dir),
 #     `/healthz` awaited, `armplan healthcheck` (the image's HEALTHCHECK) run;
 #  4. schemathesis against openapi.yaml and the live server (bounded: a few minutes);
 #  5. hadolint on the Dockerfile;
-#  6. the server stopped with SIGTERM (it must exit 0: graceful shutdown);
+#  6. the server stopped with SIGTERM (it must exit 0: graceful shutdown), and its log
+#     free of ERROR lines;
 #  7. the web viewer's end-to-end test in headless Chromium (scripts/e2e.sh);
 #  8. the load test's smoke run (bench/loadtest.sh --smoke: its own server, a few seconds
 #     of wrk load on /healthz, /v1/plan and /v1/plan/batch; fails on answers that are
@@ -34,6 +36,10 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "cargo test --workspace"
 cargo test --workspace -- --skip fuzz_every_body_gets_a_documented_answer
 
+step "tests that need root (tmpfs mounts; #[ignore]d in a plain cargo test)"
+# Run, never skipped: without root (or mount) they fail, naming the missing precondition.
+cargo test -p armplan --test service -- --ignored
+
 step "fuzz: request bodies through the router (ARMPLAN_FUZZ_CASES, default 100000)"
 cargo test -p armplan --test service fuzz_every_body_gets_a_documented_answer -- --nocapture
 
@@ -52,29 +58,14 @@ step "hadolint Dockerfile"
 "$VENV/bin/hadolint" Dockerfile
 
 step "start the server (the Dockerfile's run step)"
-PORT=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-DATA=$(mktemp -d)
+source scripts/lib.sh
 LOG=target/ci-server.log
 # Bounds that keep fuzzed scenes cheap to build on a 2-core machine.
-ARMPLAN_LISTEN="127.0.0.1:$PORT" ARMPLAN_DATA_DIR="$DATA" ARMPLAN_LOG_FORMAT=json \
-    target/release/armplan serve --max-samples 300 --max-wait-ms 3000 \
-    --max-timeout-ms 1000 --build-queue 4 >"$LOG" 2>&1 &
-SERVER=$!
-stop_server() {
-    if kill -0 "$SERVER" 2>/dev/null; then
-        kill -TERM "$SERVER" 2>/dev/null || true
-        wait "$SERVER" 2>/dev/null || true
-    fi
-    rm -rf "$DATA"
-}
-trap stop_server EXIT
-URL="http://127.0.0.1:$PORT"
-for _ in $(seq 1 100); do
-    if curl -fsS "$URL/healthz" >/dev/null 2>&1; then break; fi
-    sleep 0.1
-done
+armplan_start "$LOG" -- --max-samples 300 --max-wait-ms 3000 \
+    --max-timeout-ms 1000 --build-queue 4
+URL=$ARMPLAN_URL
 curl -fsS "$URL/healthz"; echo
-ARMPLAN_LISTEN="127.0.0.1:$PORT" target/release/armplan healthcheck
+ARMPLAN_LISTEN="127.0.0.1:$ARMPLAN_PORT" target/release/armplan healthcheck
 
 step "a prepared scene for the stateful and path-parameter tests"
 SCENE='{"robot": "pi-5dof", "obstacles": [{"type": "box", "center": [6.5, 15.5, 9.0], "size": [10, 13, 10]}], "roadmap": {"samples": 300, "seed": 1}}'
@@ -96,15 +87,9 @@ ARMPLAN_TEST_SCENE_ID="$SCENE_ID" "$VENV/bin/schemathesis" --no-color --config-f
     --max-examples 30 --workers 1 --request-timeout 30 --max-time 150 \
     --suppress-health-check too_slow
 
-step "graceful stop (SIGTERM; exit status 0)"
-kill -TERM "$SERVER"
-if ! wait "$SERVER"; then
-    echo "the server did not exit cleanly; its log:" >&2
-    tail -50 "$LOG" >&2
-    exit 1
-fi
-trap - EXIT
-rm -rf "$DATA"
+step "graceful stop (SIGTERM; exit status 0); no ERROR in the server's log"
+armplan_stop
+armplan_log_clean "$LOG"
 
 step "viewer end-to-end test in headless Chromium (its own server, default limits)"
 SCREENSHOT=target/viewer.png bash scripts/e2e.sh

@@ -1,6 +1,10 @@
 //! Faults: the server killed (`kill -9`, a real `armplan` process) while it writes a
-//! roadmap, a full disk and a read-only data directory (small tmpfs mounts; skipped with a
-//! note where mounting is not allowed), and a panic inside a build.
+//! roadmap, a full disk, a read-only data directory and store writes failing with EROFS
+//! and EACCES while the server runs, and a panic inside a build.
+//!
+//! The tests that mount a tmpfs need root: they are `#[ignore]`d with that reason, so a
+//! plain `cargo test` lists them as not run, and `scripts/test.sh` (CI, root) runs them
+//! with `--ignored`, where a missing precondition (no root, no `mount`) fails the test.
 
 use std::io::Read;
 use std::net::SocketAddr;
@@ -27,8 +31,24 @@ impl Server {
 
     /// `armplan serve` over `data` (none: `--no-store`) with `extra` flags and `envs`.
     fn spawn(data: Option<&Path>, log: &Path, extra: &[&str], envs: &[(&str, &str)]) -> Self {
+        Self::spawn_with(
+            Command::new(env!("CARGO_BIN_EXE_armplan")),
+            data,
+            log,
+            extra,
+            envs,
+        )
+    }
+
+    /// As [`Server::spawn`], running `cmd` (the binary, or a wrapper of it).
+    fn spawn_with(
+        mut cmd: Command,
+        data: Option<&Path>,
+        log: &Path,
+        extra: &[&str],
+        envs: &[(&str, &str)],
+    ) -> Self {
         let file = std::fs::File::create(log).unwrap();
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_armplan"));
         cmd.arg("serve")
             .args(["--listen", "127.0.0.1:0", "--log-format", "json"]);
         match data {
@@ -127,6 +147,87 @@ fn files(dir: &Path) -> Vec<String> {
     v
 }
 
+/// The id the server gives `scene` (from a `POST /v1/scenes`, which is idempotent).
+async fn stored_id(server: &Server, scene: &Value) -> String {
+    let (status, body) = server.call("POST", "/v1/scenes", Some(scene)).await;
+    assert!(status == 200 || status == 202, "{body}");
+    body["scene_id"].as_str().unwrap().to_owned()
+}
+
+/// `armplan_store_errors_total` from `/metrics`.
+async fn store_errors(server: &Server) -> f64 {
+    let (_, metrics) = http(server.addr, "GET", "/metrics", None).await;
+    metrics
+        .lines()
+        .find_map(|l| l.strip_prefix("armplan_store_errors_total "))
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no armplan_store_errors_total: {metrics}"))
+}
+
+/// Waits until the log has a line with every one of `needles`; the line.
+async fn wait_log(server: &Server, needles: &[&str]) -> String {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        if let Some(l) = server
+            .log()
+            .lines()
+            .find(|l| needles.iter().all(|n| l.contains(n)))
+        {
+            return l.to_owned();
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no log line with {needles:?}: {}",
+            server.log()
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+}
+
+/// A store write that fails while the server runs (`why` the cause the test set up):
+/// the plan is answered from memory, the failure is logged with `read_only` and counted,
+/// no temporary file is left, and the store stops trying (the next build writes nothing).
+async fn a_failing_write_is_served_from_memory(server: &Server, data: &Path, scene: &Value) {
+    let before = store_errors(server).await;
+    let body = plan_body(scene, &paper_start(), &paper_goal());
+    let (status, answer) = server.call("POST", "/v1/plan", Some(&body)).await;
+    assert_eq!(
+        (status, answer["cache"].as_str()),
+        (200, Some("built")),
+        "{answer}"
+    );
+    check_path(scene, &answer["path"]);
+    let id = answer["scene_id"].as_str().unwrap().to_owned();
+    let line = wait_log(server, &["could not store the roadmap", &id]).await;
+    assert!(line.contains("\"read_only\":true"), "{line}");
+    assert!(store_errors(server).await > before);
+    let left = files(data);
+    assert!(
+        left.iter()
+            .all(|f| !armplan::store::is_temporary(f) && !f.contains(&id)),
+        "{left:?}"
+    );
+    let (_, again) = server.call("POST", "/v1/plan", Some(&body)).await;
+    assert_eq!(again["cache"], "hit", "{again}");
+    // Marked not writable: a second new scene is not even tried.
+    let errors = store_errors(server).await;
+    let other = paper(110);
+    let (status, answer) = server
+        .call(
+            "POST",
+            "/v1/plan",
+            Some(&plan_body(&other, &paper_start(), &paper_goal())),
+        )
+        .await;
+    assert_eq!(status, 200, "{answer}");
+    let other_id = answer["scene_id"].as_str().unwrap().to_owned();
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    assert_eq!(store_errors(server).await, errors, "no second failed write");
+    assert!(!files(data).iter().any(|f| f.contains(&other_id)));
+    let (status, _) = server.call("GET", "/healthz", None).await;
+    assert_eq!(status, 200);
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn kill_9_during_a_store_write_loses_no_other_roadmap() {
     let dir = tempfile::tempdir().unwrap();
@@ -209,34 +310,47 @@ async fn kill_9_during_a_store_write_loses_no_other_roadmap() {
     assert!(!server.log().contains("\"level\":\"ERROR\""));
 }
 
-/// A tmpfs of `size` mounted on a fresh directory (unmounted on drop), or `None` where
-/// mounting is not allowed (not root, no `mount`).
+/// Why the tmpfs tests are ignored by default, and how they run.
+const NEEDS_ROOT: &str = "needs root (mounts a tmpfs); scripts/test.sh runs it with --ignored";
+
+/// A tmpfs of `size` mounted on a fresh directory (unmounted on drop).
+///
+/// # Panics
+/// Where mounting is not allowed (not root, no `mount`): a test that needs it must not
+/// pass without it.
 struct Tmpfs(PathBuf);
 
 impl Tmpfs {
-    fn mount(at: &Path, size: &str) -> Option<Self> {
+    fn mount(at: &Path, size: &str) -> Self {
         std::fs::create_dir_all(at).unwrap();
-        let ok = Command::new("mount")
+        let out = Command::new("mount")
             .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
             .arg(at)
-            .stderr(Stdio::null())
-            .status()
-            .is_ok_and(|s| s.success());
-        if !ok {
-            eprintln!("SKIPPED: cannot mount a tmpfs here (needs root)");
+            .output();
+        match out {
+            Ok(o) if o.status.success() => Self(at.to_owned()),
+            Ok(o) => panic!(
+                "precondition missing: cannot mount a tmpfs ({NEEDS_ROOT}): {}",
+                String::from_utf8_lossy(&o.stderr)
+            ),
+            Err(e) => panic!("precondition missing: no `mount` ({NEEDS_ROOT}): {e}"),
         }
-        ok.then(|| Self(at.to_owned()))
     }
 
-    fn remount_read_only(&self) {
+    fn remount(&self, mode: &str) {
         assert!(
             Command::new("mount")
-                .args(["-o", "remount,ro"])
+                .args(["-o", &format!("remount,{mode}")])
                 .arg(&self.0)
                 .status()
                 .unwrap()
-                .success()
+                .success(),
+            "remount {mode}"
         );
+    }
+
+    fn remount_read_only(&self) {
+        self.remount("ro");
     }
 }
 
@@ -247,13 +361,12 @@ impl Drop for Tmpfs {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs root (mounts a tmpfs); scripts/test.sh runs it with --ignored"]
 async fn a_full_disk_degrades_to_memory_only() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
     // 1 MiB: room for a small roadmap (~0.3 MB), not for the 300-sample one (~2.5 MB).
-    let Some(_fs) = Tmpfs::mount(&data, "1m") else {
-        return;
-    };
+    let _fs = Tmpfs::mount(&data, "1m");
     let log = dir.path().join("server.log");
     let server = Server::start(&data, &log, &[]);
     let small = paper(100);
@@ -317,12 +430,11 @@ async fn a_full_disk_degrades_to_memory_only() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs root (mounts a tmpfs); scripts/test.sh runs it with --ignored"]
 async fn a_read_only_data_dir_serves_stored_roadmaps_and_keeps_new_ones_in_memory() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
-    let Some(fs) = Tmpfs::mount(&data, "16m") else {
-        return;
-    };
+    let fs = Tmpfs::mount(&data, "16m");
     let log = dir.path().join("server.log");
     let stored = paper(100);
     let fresh = paper(120);
@@ -351,13 +463,120 @@ async fn a_read_only_data_dir_serves_stored_roadmaps_and_keeps_new_ones_in_memor
     check_path(&fresh, &body["path"]);
     let (_, body) = server.call("POST", "/v1/plan", Some(&plan(&fresh))).await;
     assert_eq!(body["cache"], "hit");
-    // DELETE cannot remove the stored files, but evicts from memory and answers.
+    let fresh_id = body["scene_id"].as_str().unwrap().to_owned();
+    // DELETE cannot remove the stored files (EROFS), but evicts from memory and answers;
+    // the failure is logged and counted, and nothing is lost from the store.
+    let stored_id = stored_id(&server, &stored).await;
+    let on_disk = files(&data);
+    let (status, body) = server
+        .call("DELETE", &format!("/v1/scenes/{stored_id}"), None)
+        .await;
+    assert_eq!(status, 204, "{body}");
+    assert!(
+        server.log().contains("could not delete a stored file"),
+        "{}",
+        server.log()
+    );
+    assert_eq!(files(&data), on_disk, "a read-only store keeps its files");
+    assert!(store_errors(&server).await > 0.0);
+    // A memory-only scene is gone for good.
+    let (status, _) = server
+        .call("DELETE", &format!("/v1/scenes/{fresh_id}"), None)
+        .await;
+    assert_eq!(status, 204);
+    let (status, body) = server
+        .call("GET", &format!("/v1/scenes/{fresh_id}"), None)
+        .await;
+    assert_eq!(status, 404, "{body}");
     let (status, _) = server.call("GET", "/readyz", None).await;
     assert_eq!(status, 200);
     assert!(
         server.stop().success(),
         "graceful stop on a read-only store"
     );
+}
+
+/// EROFS on a write: the store was writable at start (so the start-up probe passed) and
+/// is remounted read-only under the running server.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs root (mounts a tmpfs); scripts/test.sh runs it with --ignored"]
+async fn a_store_write_failing_with_erofs_is_served_from_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let fs = Tmpfs::mount(&data, "16m");
+    let log = dir.path().join("server.log");
+    let server = Server::start(&data, &log, &[]);
+    let first = paper(100);
+    let (status, body) = server
+        .call(
+            "POST",
+            "/v1/plan",
+            Some(&plan_body(&first, &paper_start(), &paper_goal())),
+        )
+        .await;
+    assert_eq!(status, 200, "{body}");
+    let id = body["scene_id"].as_str().unwrap().to_owned();
+    wait_ready(&server, &id).await;
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !files(&data).contains(&format!("{id}.scene.json")) {
+        assert!(Instant::now() < deadline, "the first scene was not stored");
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    fs.remount_read_only();
+    a_failing_write_is_served_from_memory(&server, &data, &paper(SMALL)).await;
+    assert!(
+        server.log().contains("Read-only file system"),
+        "{}",
+        server.log()
+    );
+    fs.remount("rw");
+    assert!(server.stop().success(), "graceful stop");
+}
+
+/// EACCES on a write: the data directory loses its write permission under the running
+/// server. Permission bits do not bind root, so as root the server runs as `nobody`
+/// (`setpriv`, a copy of the binary it may execute); otherwise as the caller.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_store_write_failing_with_eacces_is_served_from_memory() {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    let dir = tempfile::tempdir().unwrap();
+    let mode = |p: &Path, m: u32| {
+        std::fs::set_permissions(p, std::fs::Permissions::from_mode(m)).unwrap();
+    };
+    mode(dir.path(), 0o755);
+    let data = dir.path().join("data");
+    std::fs::create_dir(&data).unwrap();
+    mode(&data, 0o777);
+    let log = dir.path().join("server.log");
+    let root = std::fs::metadata("/proc/self").unwrap().uid() == 0;
+    let cmd = if root {
+        let exe = dir.path().join("armplan");
+        std::fs::copy(env!("CARGO_BIN_EXE_armplan"), &exe).unwrap();
+        mode(&exe, 0o755);
+        let setpriv = Command::new("setpriv").arg("--version").output();
+        assert!(
+            setpriv.is_ok_and(|o| o.status.success()),
+            "precondition missing: running as root, this test needs `setpriv` (util-linux) \
+             to run the server as an unprivileged user"
+        );
+        let mut cmd = Command::new("setpriv");
+        cmd.args(["--reuid=65534", "--regid=65534", "--clear-groups"])
+            .arg(&exe);
+        cmd
+    } else {
+        Command::new(env!("CARGO_BIN_EXE_armplan"))
+    };
+    let server = Server::spawn_with(cmd, Some(&data), &log, &[], &[]);
+    assert!(!server.log().contains("not writable"), "{}", server.log());
+    // Writable by no one but root from now on.
+    mode(&data, 0o555);
+    a_failing_write_is_served_from_memory(&server, &data, &paper(SMALL)).await;
+    assert!(
+        server.log().contains("Permission denied"),
+        "{}",
+        server.log()
+    );
+    assert!(server.stop().success(), "graceful stop");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
