@@ -4,10 +4,10 @@
 #   bash scripts/soak.sh                  # the short soak (60 s of load), as in scripts/test.sh
 #   bash scripts/soak.sh --duration 1800  # the long soak (30 min)
 #
-# Builds the release server and the soak client (examples/soak.rs), starts the server on
+# Builds the release server and the soak client (bench-tools/src/bin/soak.rs), starts the server on
 # a free loopback port with a temporary store and a small cache budget, runs the client
 # (plan clients on prepared scenes; builder clients posting, planning on and deleting new
-# scenes; every path re-verified by an independent dense checker; server RSS sampled),
+# scenes; every path re-verified by the test kit's independent oracle; server RSS sampled),
 # stops the server with SIGTERM (it must exit 0) and leaves the report in
 # target/soak-report.json. Exits non-zero if any check fails.
 #
@@ -31,46 +31,20 @@ while [[ $# -gt 0 ]]; do
 done
 CACHE_BYTES=$((CACHE_MIB << 20))
 
-cargo build --release --locked --bin armplan --example soak
+source scripts/lib.sh
+cargo build --release --locked -p armplan -p armplan-bench-tools --bin armplan --bin soak
 
-PORT=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-DATA=$(mktemp -d)
 LOG=target/soak-server.log
-ARMPLAN_LISTEN="127.0.0.1:$PORT" ARMPLAN_DATA_DIR="$DATA" ARMPLAN_LOG_FORMAT=json RUST_LOG=warn \
-    target/release/armplan serve --cache-bytes "$CACHE_BYTES" --build-concurrency 1 \
-    --build-queue 4 --plan-queue 64 >"$LOG" 2>&1 &
-SERVER=$!
-cleanup() {
-    if kill -0 "$SERVER" 2>/dev/null; then
-        kill -TERM "$SERVER" 2>/dev/null || true
-        wait "$SERVER" 2>/dev/null || true
-    fi
-    rm -rf "$DATA"
-}
-trap cleanup EXIT
-for _ in $(seq 1 100); do
-    if curl -fsS "http://127.0.0.1:$PORT/healthz" >/dev/null 2>&1; then break; fi
-    sleep 0.1
-done
+armplan_start "$LOG" RUST_LOG=warn -- --cache-bytes "$CACHE_BYTES" --build-concurrency 1 \
+    --build-queue 4 --plan-queue 64
 
 status=0
-timeout $((DURATION + 600)) target/release/examples/soak --url "http://127.0.0.1:$PORT" \
-    --pid "$SERVER" --duration-s "$DURATION" --max-requests "$MAX_REQUESTS" \
+timeout $((DURATION + 600)) target/release/soak --url "$ARMPLAN_URL" \
+    --pid "$ARMPLAN_PID" --duration-s "$DURATION" --max-requests "$MAX_REQUESTS" \
     --plan-clients "$PLAN_CLIENTS" --build-clients "$BUILD_CLIENTS" \
     --cache-bytes "$CACHE_BYTES" --seed "$SEED" --report target/soak-report.json \
     >/dev/null || status=$?
 
-kill -TERM "$SERVER"
-if ! wait "$SERVER"; then
-    echo "soak: the server did not exit cleanly; its log:" >&2
-    tail -50 "$LOG" >&2
-    exit 1
-fi
-trap - EXIT
-rm -rf "$DATA"
-if grep -q '"level":"ERROR"' "$LOG"; then
-    echo "soak: the server logged errors:" >&2
-    grep '"level":"ERROR"' "$LOG" | head -20 >&2
-    exit 1
-fi
+armplan_stop
+armplan_log_clean "$LOG"
 exit "$status"

@@ -7,19 +7,22 @@
 //!    gone; the rest fill the cache past its budget (eviction).
 //!
 //! Every answer must be a documented one: `2xx`, or `503` with `Retry-After` (pool or
-//! queue full); anything else is an error. Every returned path is re-verified afterwards
-//! by [`DenseChecker`], which shares no code with the service (its own forward
-//! kinematics from the DH table, its own capsule-box, capsule-sphere and capsule-plane
-//! distances, configurations sampled every 1e-3 rad). The server's resident memory is
-//! sampled from `/proc/PID/status`.
+//! queue full); anything else is an error. Every `DELETE` must answer `204` and the `GET`
+//! right after it `404`, whether the scene was deleted after use or while it built. Every
+//! returned path is re-verified afterwards by the test kit's oracle
+//! (`armplan_testkit::oracle`), which shares no code with the service (its own forward
+//! kinematics from the DH table, its own distances, configurations sampled every 1e-3
+//! rad). The server's resident memory is sampled from `/proc/PID/status`; with `--pid`,
+//! a memory that cannot be read fails the soak.
 //!
 //! ```text
-//! cargo run --release --example soak -- --url http://127.0.0.1:8080 --pid PID \
+//! cargo run --release -p armplan-bench-tools --bin soak -- --url http://127.0.0.1:8080 --pid PID \
 //!     --duration-s 60 --max-requests 200000 --plan-clients 8 --build-clients 2 \
 //!     --cache-bytes 67108864 --report target/soak-report.json
 //! ```
-//! Exits non-zero when any check fails (errors, a colliding path, memory over the bound,
-//! loaded p99 over 3x the unloaded p99).
+//! Exits non-zero when any check fails (errors, a colliding path, memory over the bound
+//! or unreadable, loaded p99 over 3x the unloaded p99, fewer than `--min-paths` distinct
+//! paths verified, a share of `found` plans under `--min-found`).
 
 use std::collections::{BTreeMap, HashMap};
 use std::net::SocketAddr;
@@ -27,9 +30,54 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use armplan_testkit::fixtures::free_config;
+use armplan_testkit::http;
+use armplan_testkit::oracle::Oracle;
+use armplan_testkit::rng::Rng;
 use serde_json::{Value, json};
-use tokio::io::{AsyncBufReadExt, AsyncReadExt, AsyncWriteExt, BufReader};
-use tokio::net::TcpStream;
+
+/// Joint step of the soak's dense re-check (radians): finer than the kit's default.
+const RESOLUTION: f64 = 1e-3;
+const PI: f64 = std::f64::consts::PI;
+
+/// One answer as the soak tallies it.
+struct Answer {
+    status: u16,
+    /// `Retry-After` present and a whole number of seconds.
+    retry_after: bool,
+    body: Value,
+}
+
+/// A keep-alive client of the test kit; a failed request (after its one reconnect)
+/// fails the client that made it.
+struct Conn(http::Conn, SocketAddr);
+
+impl Conn {
+    fn new(addr: SocketAddr) -> Self {
+        Self(http::Conn::new(addr), addr)
+    }
+
+    async fn request(&mut self, method: &str, path: &str, body: Option<&Value>) -> Answer {
+        let a = self
+            .0
+            .request(method, path, body)
+            .await
+            .unwrap_or_else(|e| panic!("{method} {path}: {e}"));
+        Answer {
+            status: a.status,
+            retry_after: a.retry_after().is_some(),
+            body: a.json(),
+        }
+    }
+
+    /// A `GET` whose body is text (e.g. `/metrics`).
+    async fn request_text(&mut self, path: &str) -> String {
+        http::request(self.1, "GET", path, None)
+            .await
+            .unwrap_or_else(|e| panic!("GET {path}: {e}"))
+            .text()
+    }
+}
 
 // ---- settings -------------------------------------------------------------------------
 
@@ -44,6 +92,8 @@ struct Args {
     build_concurrency: u64,
     report: Option<String>,
     seed: u64,
+    min_paths: usize,
+    min_found: f64,
 }
 
 fn args() -> Args {
@@ -58,6 +108,8 @@ fn args() -> Args {
         build_concurrency: 1,
         report: None,
         seed: 1,
+        min_paths: 50,
+        min_found: 0.5,
     };
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -74,446 +126,13 @@ fn args() -> Args {
             "--build-concurrency" => a.build_concurrency = val.parse().unwrap(),
             "--report" => a.report = Some(val),
             "--seed" => a.seed = val.parse().unwrap(),
+            "--min-paths" => a.min_paths = val.parse().unwrap(),
+            "--min-found" => a.min_found = val.parse().unwrap(),
             other => panic!("unknown argument {other}"),
         }
         i += 2;
     }
     a
-}
-
-// ---- a small deterministic RNG (splitmix64) -------------------------------------------
-
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
-
-// ---- the independent checker ----------------------------------------------------------
-
-/// The paper's arm (`pi-5dof`) as a modified-DH table: `(alpha, a, d, min, max)` per
-/// joint, link radius 1 cm. Data, not code, shared with the service's preset.
-const PI: f64 = std::f64::consts::PI;
-const DH: [(f64, f64, f64, f64, f64); 5] = [
-    (0.0, 0.0, 10.3, -PI, PI),
-    (PI / 2.0, 0.0, 0.0, 0.0, PI),
-    (0.0, 10.3, 0.0, -PI, PI),
-    (0.0, 12.7, 0.0, -1.5 * PI, PI / 2.0),
-    (-PI / 2.0, 0.0, 11.5, -PI, PI),
-];
-const LINK_RADIUS: f64 = 1.0;
-/// Joint resolution of the dense check (radians).
-const RESOLUTION: f64 = 1e-3;
-
-type V3 = [f64; 3];
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn add(a: V3, b: V3) -> V3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-fn scale(a: V3, s: f64) -> V3 {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn norm(a: V3) -> f64 {
-    dot(a, a).sqrt()
-}
-
-/// 3x3 matrices as rows.
-type M3 = [[f64; 3]; 3];
-
-fn mul(a: &M3, b: &M3) -> M3 {
-    let mut c = [[0.0; 3]; 3];
-    for (i, row) in c.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    c
-}
-fn apply(m: &M3, v: V3) -> V3 {
-    [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
-}
-fn transpose(m: &M3) -> M3 {
-    [
-        [m[0][0], m[1][0], m[2][0]],
-        [m[0][1], m[1][1], m[2][1]],
-        [m[0][2], m[1][2], m[2][2]],
-    ]
-}
-
-/// Origins of the base and of each joint frame: `T_i = RotX(alpha) TransX(a) RotZ(q)
-/// TransZ(d)` (Craig's modified convention), the links being the segments between
-/// consecutive origins.
-fn origins(q: &[f64]) -> [V3; 6] {
-    let mut rot: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    let mut pos: V3 = [0.0; 3];
-    let mut out = [[0.0; 3]; 6];
-    for (i, &(alpha, a, d, _, _)) in DH.iter().enumerate() {
-        let (sa, ca) = alpha.sin_cos();
-        let rx: M3 = [[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]];
-        rot = mul(&rot, &rx);
-        pos = add(pos, apply(&rot, [a, 0.0, 0.0]));
-        let (st, ct) = q[i].sin_cos();
-        let rz: M3 = [[ct, -st, 0.0], [st, ct, 0.0], [0.0, 0.0, 1.0]];
-        rot = mul(&rot, &rz);
-        pos = add(pos, apply(&rot, [0.0, 0.0, d]));
-        out[i + 1] = pos;
-    }
-    out
-}
-
-#[derive(Clone, Debug)]
-enum Solid {
-    /// Centre, half extents, rotation (world from box) as rows.
-    Box(V3, V3, M3),
-    Sphere(V3, f64),
-    /// `{x : n.x <= offset}`, `n` unit.
-    Plane(V3, f64),
-}
-
-/// Distance from the point `p` to the solid (0 inside).
-fn point_distance(s: &Solid, p: V3) -> f64 {
-    match s {
-        Solid::Box(c, h, r) => {
-            let local = apply(&transpose(r), sub(p, *c));
-            let d: V3 = [
-                (local[0].abs() - h[0]).max(0.0),
-                (local[1].abs() - h[1]).max(0.0),
-                (local[2].abs() - h[2]).max(0.0),
-            ];
-            norm(d)
-        }
-        Solid::Sphere(c, r) => (norm(sub(p, *c)) - r).max(0.0),
-        Solid::Plane(n, o) => (dot(*n, p) - o).max(0.0),
-    }
-}
-
-/// Distance from the segment `a b` to the solid: the distance to a convex set along a
-/// segment is convex in the segment parameter, so a golden-section search finds it.
-fn segment_distance(s: &Solid, a: V3, b: V3) -> f64 {
-    let at = |t: f64| point_distance(s, add(a, scale(sub(b, a), t)));
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut lo, mut hi) = (0.0, 1.0);
-    let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
-    let (mut f1, mut f2) = (at(x1), at(x2));
-    for _ in 0..48 {
-        if f1 < f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - g * (hi - lo);
-            f1 = at(x1);
-        } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + g * (hi - lo);
-            f2 = at(x2);
-        }
-    }
-    f1.min(f2).min(at(0.0)).min(at(1.0))
-}
-
-struct DenseChecker {
-    solids: Vec<Solid>,
-    margin: f64,
-}
-
-impl DenseChecker {
-    /// Box, sphere and halfspace obstacles of a wire scene (the soak uses no others).
-    fn new(scene: &Value) -> Self {
-        let v3 = |v: &Value| -> V3 {
-            let a = v.as_array().unwrap();
-            [
-                a[0].as_f64().unwrap(),
-                a[1].as_f64().unwrap(),
-                a[2].as_f64().unwrap(),
-            ]
-        };
-        let solids = scene["obstacles"]
-            .as_array()
-            .map(|o| o.as_slice())
-            .unwrap_or(&[])
-            .iter()
-            .map(|o| match o["type"].as_str().unwrap() {
-                "box" => {
-                    let r = match o.get("rotation") {
-                        Some(q) => {
-                            let q: Vec<f64> = q
-                                .as_array()
-                                .unwrap()
-                                .iter()
-                                .map(|x| x.as_f64().unwrap())
-                                .collect();
-                            let n = (q.iter().map(|x| x * x).sum::<f64>()).sqrt();
-                            let (w, x, y, z) = (q[0] / n, q[1] / n, q[2] / n, q[3] / n);
-                            [
-                                [
-                                    1.0 - 2.0 * (y * y + z * z),
-                                    2.0 * (x * y - w * z),
-                                    2.0 * (x * z + w * y),
-                                ],
-                                [
-                                    2.0 * (x * y + w * z),
-                                    1.0 - 2.0 * (x * x + z * z),
-                                    2.0 * (y * z - w * x),
-                                ],
-                                [
-                                    2.0 * (x * z - w * y),
-                                    2.0 * (y * z + w * x),
-                                    1.0 - 2.0 * (x * x + y * y),
-                                ],
-                            ]
-                        }
-                        None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-                    };
-                    Solid::Box(v3(&o["center"]), scale(v3(&o["size"]), 0.5), r)
-                }
-                "sphere" => Solid::Sphere(v3(&o["center"]), o["radius"].as_f64().unwrap()),
-                "halfspace" => {
-                    let n = v3(&o["normal"]);
-                    Solid::Plane(scale(n, 1.0 / norm(n)), o["offset"].as_f64().unwrap())
-                }
-                t => panic!("the soak's checker does not model {t}"),
-            })
-            .collect();
-        Self {
-            solids,
-            margin: scene["roadmap"]["margin"].as_f64().unwrap_or(0.0),
-        }
-    }
-
-    /// The smallest distance of any link (a capsule of the link radius) to any obstacle,
-    /// less the link radius and the margin: negative means a collision.
-    fn clearance(&self, q: &[f64]) -> f64 {
-        let p = origins(q);
-        let mut best = f64::INFINITY;
-        for i in 0..5 {
-            for s in &self.solids {
-                best = best.min(segment_distance(s, p[i], p[i + 1]));
-            }
-        }
-        best - LINK_RADIUS - self.margin
-    }
-
-    fn within_limits(q: &[f64]) -> bool {
-        q.len() == 5
-            && q.iter()
-                .zip(DH)
-                .all(|(v, (_, _, _, lo, hi))| *v >= lo - 1e-9 && *v <= hi + 1e-9)
-    }
-
-    /// Re-verifies a returned path: waypoints within limits, the reported positions the
-    /// waypoints' forward kinematics, every segment sampled every [`RESOLUTION`] radians
-    /// (per joint) and each sample collision-free. The number of configurations checked,
-    /// or what is wrong.
-    fn verify(&self, path: &Value) -> Result<u64, String> {
-        let waypoints = path["waypoints"].as_array().ok_or("no waypoints")?;
-        if waypoints.len() < 2 {
-            return Err("fewer than two waypoints".into());
-        }
-        let mut qs = Vec::new();
-        for w in waypoints {
-            let q: Vec<f64> = w["joints"]
-                .as_array()
-                .ok_or("no joints")?
-                .iter()
-                .map(|x| x.as_f64().unwrap_or(f64::NAN))
-                .collect();
-            if !Self::within_limits(&q) {
-                return Err(format!("waypoint out of limits: {q:?}"));
-            }
-            let reported: Vec<f64> = w["position"]
-                .as_array()
-                .ok_or("no position")?
-                .iter()
-                .map(|x| x.as_f64().unwrap_or(f64::NAN))
-                .collect();
-            let e = origins(&q)[5];
-            if (0..3).any(|k| (e[k] - reported[k]).abs() > 1e-6) {
-                return Err(format!(
-                    "reported position {reported:?} is not the FK {e:?} of {q:?}"
-                ));
-            }
-            qs.push(q);
-        }
-        let mut checked = 0;
-        for pair in qs.windows(2) {
-            let (a, b) = (&pair[0], &pair[1]);
-            let step = a
-                .iter()
-                .zip(b)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0.0, f64::max);
-            let n = (step / RESOLUTION).ceil().max(1.0) as usize;
-            for k in 0..=n {
-                let s = k as f64 / n as f64;
-                let q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect();
-                checked += 1;
-                let c = self.clearance(&q);
-                if c < -1e-9 {
-                    return Err(format!(
-                        "collision (clearance {c:.3e}) at {q:?} between {a:?} and {b:?}"
-                    ));
-                }
-            }
-        }
-        Ok(checked)
-    }
-
-    /// A random configuration with at least `clearance` to every obstacle.
-    fn free_config(&self, rng: &mut Rng, clearance: f64) -> Vec<f64> {
-        for _ in 0..100_000 {
-            let q: Vec<f64> = DH
-                .iter()
-                .map(|&(_, _, _, lo, hi)| rng.range(lo, hi))
-                .collect();
-            if self.clearance(&q) > clearance {
-                return q;
-            }
-        }
-        panic!("no free configuration found");
-    }
-}
-
-// ---- HTTP/1.1 keep-alive client -------------------------------------------------------
-
-struct Conn {
-    addr: SocketAddr,
-    stream: Option<BufReader<TcpStream>>,
-}
-
-struct Answer {
-    status: u16,
-    retry_after: bool,
-    body: Value,
-}
-
-impl Conn {
-    fn new(addr: SocketAddr) -> Self {
-        Self { addr, stream: None }
-    }
-
-    async fn request(&mut self, method: &str, path: &str, body: Option<&Value>) -> Answer {
-        let body = body.map(|b| b.to_string()).unwrap_or_default();
-        for attempt in 0..2 {
-            match self.try_request(method, path, &body).await {
-                Ok(a) => return a,
-                Err(e) if attempt == 0 => {
-                    // A closed keep-alive connection: one retry on a new one.
-                    let _ = e;
-                    self.stream = None;
-                }
-                Err(e) => panic!("{method} {path}: {e}"),
-            }
-        }
-        unreachable!()
-    }
-
-    /// A `GET` whose body is text (e.g. `/metrics`).
-    async fn request_text(&mut self, path: &str) -> String {
-        let s = TcpStream::connect(self.addr).await.unwrap();
-        let mut s = BufReader::new(s);
-        let head = format!("GET {path} HTTP/1.1\r\nHost: soak\r\nConnection: close\r\n\r\n");
-        s.get_mut().write_all(head.as_bytes()).await.unwrap();
-        let mut out = String::new();
-        s.read_to_string(&mut out).await.unwrap();
-        out.split_once("\r\n\r\n")
-            .map_or(String::new(), |(_, b)| b.to_owned())
-    }
-
-    async fn try_request(
-        &mut self,
-        method: &str,
-        path: &str,
-        body: &str,
-    ) -> std::io::Result<Answer> {
-        if self.stream.is_none() {
-            let s = TcpStream::connect(self.addr).await?;
-            s.set_nodelay(true)?;
-            self.stream = Some(BufReader::new(s));
-        }
-        let s = self.stream.as_mut().unwrap();
-        let head = format!(
-            "{method} {path} HTTP/1.1\r\nHost: soak\r\nContent-Type: application/json\r\n\
-             Content-Length: {}\r\n\r\n",
-            body.len()
-        );
-        s.get_mut().write_all(head.as_bytes()).await?;
-        s.get_mut().write_all(body.as_bytes()).await?;
-        let mut line = String::new();
-        if s.read_line(&mut line).await? == 0 {
-            return Err(std::io::Error::other("closed"));
-        }
-        let status: u16 = line
-            .split(' ')
-            .nth(1)
-            .and_then(|v| v.parse().ok())
-            .ok_or_else(|| std::io::Error::other(format!("bad status line {line:?}")))?;
-        let (mut length, mut chunked, mut retry_after, mut close) = (0usize, false, false, false);
-        loop {
-            line.clear();
-            s.read_line(&mut line).await?;
-            let l = line.trim_end();
-            if l.is_empty() {
-                break;
-            }
-            let (k, v) = l.split_once(':').unwrap_or((l, ""));
-            let (k, v) = (k.to_ascii_lowercase(), v.trim());
-            match k.as_str() {
-                "content-length" => length = v.parse().unwrap_or(0),
-                "transfer-encoding" => chunked = v.eq_ignore_ascii_case("chunked"),
-                "retry-after" => retry_after = true,
-                "connection" => close = v.eq_ignore_ascii_case("close"),
-                _ => {}
-            }
-        }
-        let mut bytes = Vec::new();
-        if chunked {
-            loop {
-                line.clear();
-                s.read_line(&mut line).await?;
-                let n = usize::from_str_radix(line.trim(), 16).unwrap_or(0);
-                let mut chunk = vec![0; n + 2];
-                s.read_exact(&mut chunk).await?;
-                if n == 0 {
-                    break;
-                }
-                bytes.extend_from_slice(&chunk[..n]);
-            }
-        } else {
-            bytes.resize(length, 0);
-            s.read_exact(&mut bytes).await?;
-        }
-        if close {
-            self.stream = None;
-        }
-        Ok(Answer {
-            status,
-            retry_after,
-            body: serde_json::from_slice(&bytes).unwrap_or(Value::Null),
-        })
-    }
 }
 
 // ---- shared tallies -------------------------------------------------------------------
@@ -536,6 +155,9 @@ struct Tally {
     deleted: u64,
     deleted_building: u64,
     kept: u64,
+    gets_after_delete: u64,
+    /// Memory samples that could not be read.
+    rss_unreadable: u64,
 }
 
 struct Shared {
@@ -571,6 +193,22 @@ impl Shared {
         t.error_count += 1;
         if t.errors.len() < 20 {
             t.errors.push(what);
+        }
+    }
+
+    /// A `DELETE` answered `204` and the `GET` right after it `404` (gone from memory
+    /// and the store); anything else is an error. Counts the checks made.
+    async fn gone_after_delete(&self, conn: &mut Conn, id: &str, delete: &Answer) {
+        if delete.status != 204 {
+            self.error(format!(
+                "DELETE {id}: {} {} (want 204)",
+                delete.status, delete.body
+            ));
+        }
+        let g = conn.request("GET", &format!("/v1/scenes/{id}"), None).await;
+        self.tally.lock().unwrap().gets_after_delete += 1;
+        if g.status != 404 {
+            self.error(format!("GET {id} after DELETE: {} {}", g.status, g.body));
         }
     }
 
@@ -619,11 +257,11 @@ fn random_scene(rng: &mut Rng, samples: usize) -> Value {
 }
 
 /// A query between free configurations of `scene` (a quarter with a Cartesian goal).
-fn query(rng: &mut Rng, checker: &DenseChecker) -> (Value, Value) {
-    let a = checker.free_config(rng, 0.1);
-    let b = checker.free_config(rng, 0.1);
+fn query(rng: &mut Rng, checker: &Oracle) -> (Value, Value) {
+    let a = free_config(checker, rng, 0.1);
+    let b = free_config(checker, rng, 0.1);
     let goal = if rng.below(4) == 0 {
-        json!({"position": origins(&b)[5]})
+        json!({"position": checker.arm.end_effector(&b)})
     } else {
         json!({"joints": b})
     };
@@ -670,7 +308,7 @@ async fn builder_client(addr: SocketAddr, shared: Arc<Shared>, seed: u64) {
     while shared.budget_left() {
         let samples = 150 + rng.below(250);
         let scene = Arc::new(random_scene(&mut rng, samples));
-        let checker = DenseChecker::new(&scene);
+        let checker = Oracle::new(&scene).expect("the oracle models the soak's scenes");
         let a = conn.request("POST", "/v1/scenes", Some(&scene)).await;
         if !shared.record("scenes(post)", &a) {
             continue;
@@ -689,6 +327,7 @@ async fn builder_client(addr: SocketAddr, shared: Arc<Shared>, seed: u64) {
             if shared.record("scenes(delete)", &d) {
                 shared.tally.lock().unwrap().deleted_building += 1;
             }
+            shared.gone_after_delete(&mut conn, &id, &d).await;
             continue;
         }
         // Plans on it, inline (the first waits for the build) then by id.
@@ -718,11 +357,7 @@ async fn builder_client(addr: SocketAddr, shared: Arc<Shared>, seed: u64) {
         if shared.record("scenes(delete)", &d) {
             shared.tally.lock().unwrap().deleted += 1;
         }
-        // Gone from memory and the store.
-        let g = conn.request("GET", &format!("/v1/scenes/{id}"), None).await;
-        if g.status != 404 {
-            shared.error(format!("GET {id} after DELETE: {} {}", g.status, g.body));
-        }
+        shared.gone_after_delete(&mut conn, &id, &d).await;
     }
 }
 
@@ -768,7 +403,7 @@ async fn main() {
         let a = conn.request("POST", "/v1/scenes", Some(&scene)).await;
         assert!(a.status == 200 || a.status == 202, "preparing: {}", a.body);
         let id = a.body["scene_id"].as_str().unwrap().to_owned();
-        let checker = DenseChecker::new(&scene);
+        let checker = Oracle::new(&scene).expect("the oracle models the soak's scenes");
         let queries = (0..40).map(|_| query(&mut rng, &checker)).collect();
         prepared.push(Prepared {
             id,
@@ -812,8 +447,11 @@ async fn main() {
         let (peak, shared) = (peak.clone(), shared.clone());
         tokio::spawn(async move {
             while !shared.stop.load(Ordering::Relaxed) {
-                if let Some(b) = rss_bytes(pid) {
-                    peak.fetch_max(b, Ordering::Relaxed);
+                match rss_bytes(pid) {
+                    Some(b) => {
+                        peak.fetch_max(b, Ordering::Relaxed);
+                    }
+                    None => shared.tally.lock().unwrap().rss_unreadable += 1,
                 }
                 tokio::time::sleep(Duration::from_millis(50)).await;
             }
@@ -882,8 +520,11 @@ async fn main() {
                     let mut bad = Vec::new();
                     let mut n = 0;
                     for (scene, path) in chunk {
-                        match DenseChecker::new(scene).verify(path) {
-                            Ok(c) => n += c,
+                        let oracle = Oracle::new(scene)
+                            .expect("the oracle models the soak's scenes")
+                            .with_step(RESOLUTION);
+                        match oracle.verify(path) {
+                            Ok(c) => n += c.samples,
                             Err(e) => bad.push(e),
                         }
                     }
@@ -919,6 +560,7 @@ async fn main() {
     // build's own copies and buffers) and the process itself (code, runtime, buffers).
     let bound = args.cache_bytes + args.build_concurrency * 2 * (6 * 800 * 800) + (128 << 20);
     let ratio = p99_loaded as f64 / p99_unloaded.max(1) as f64;
+    let found_share = tally.found as f64 / (tally.found + tally.no_path).max(1) as f64;
     let report = json!({
         "duration_s": load_time.as_secs_f64(),
         "setup_s": setup.as_secs_f64(),
@@ -931,6 +573,9 @@ async fn main() {
         "unavailable_503": unavailable,
         "plans_found": tally.found,
         "plans_no_path": tally.no_path,
+        "plans_found_share": found_share,
+        "gets_after_delete": tally.gets_after_delete,
+        "rss_samples_unreadable": tally.rss_unreadable,
         "builds_posted": tally.builds_posted,
         "deleted_after_use": tally.deleted,
         "deleted_while_building": tally.deleted_building,
@@ -961,8 +606,33 @@ async fn main() {
     if !colliding.is_empty() {
         failed.push(format!("{} colliding paths", colliding.len()));
     }
-    if paths.is_empty() || tally.unloaded_us.is_empty() || tally.loaded_us.is_empty() {
-        failed.push("too few plans to judge".into());
+    if paths.len() < args.min_paths || tally.unloaded_us.is_empty() || tally.loaded_us.is_empty() {
+        failed.push(format!(
+            "too few plans to judge: {} distinct paths (floor {}), {} unloaded and {} loaded timings",
+            paths.len(),
+            args.min_paths,
+            tally.unloaded_us.len(),
+            tally.loaded_us.len()
+        ));
+    }
+    if found_share < args.min_found {
+        failed.push(format!(
+            "{found_share:.3} of plans found a path (floor {})",
+            args.min_found
+        ));
+    }
+    let deletions = tally.deleted + tally.deleted_building;
+    if tally.gets_after_delete < deletions {
+        failed.push(format!(
+            "{} GETs after {deletions} deletions",
+            tally.gets_after_delete
+        ));
+    }
+    if args.pid.is_some() && (peak_rss == 0 || tally.rss_unreadable > 0) {
+        failed.push(format!(
+            "the server's memory could not be read ({} of its samples)",
+            tally.rss_unreadable
+        ));
     }
     if args.pid.is_some() && peak_rss > bound {
         failed.push(format!("peak RSS {peak_rss} over the bound {bound}"));
