@@ -948,37 +948,3 @@ async fn fuzz_numbers_json_cannot_carry_are_typed_rejections() {
         assert_eq!((r.code(), r.field()), (code, field), "{body}: {:?}", r.body);
     }
 }
-
-/// Regression (found by the fuzz test, 2,000,000-case run): `options.step` was accepted
-/// down to any positive number, and the refined path has a waypoint every `step`
-/// radians: a step of 1e-300 made one plan allocate without bound (the fuzz process grew
-/// to 24 GB). The step is now at least `convert::MIN_STEP`.
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn fuzz_found_a_tiny_refining_step_allocated_without_bound() {
-    let (app, _) = service(config(None));
-    let scene = paper(SMALL);
-    let with_step = |step: f64| {
-        json!({"scene": scene, "start": paper_start(), "goal": paper_goal(),
-               "options": {"step": step}})
-    };
-    for step in [1e-300, f64::EPSILON, 1e-9, 0.009_999, 6.3] {
-        let started = Instant::now();
-        let r = call(&app, "POST", "/v1/plan", Some(&with_step(step))).await;
-        assert_eq!(r.code(), "invalid_params", "{step}: {:?}", r.body);
-        assert_eq!(r.field(), "options.step");
-        assert!(started.elapsed() < Duration::from_secs(30));
-    }
-    let r = call(
-        &app,
-        "POST",
-        "/v1/plan",
-        Some(&with_step(armplan::convert::MIN_STEP)),
-    )
-    .await;
-    assert_eq!(r.status, 200, "{:?}", r.body);
-    let path = &r.body["path"];
-    let waypoints = path["waypoints"].as_array().unwrap().len() as f64;
-    let bound = path["joint_length"].as_f64().unwrap() / armplan::convert::MIN_STEP + 64.0;
-    assert!(waypoints <= bound, "{waypoints} waypoints");
-    check_path(&scene, path);
-}

@@ -12,4 +12,5 @@ mod fuzz;
 mod hash;
 mod lifecycle;
 mod limits;
+mod regression;
 mod routes;

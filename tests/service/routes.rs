@@ -53,17 +53,15 @@ async fn scenes_plan_batch_export_and_delete() {
     let planned = call(&app, "POST", "/v1/plan", Some(&raw)).await;
     assert_eq!(planned.status, 200, "{:?}", planned.body);
     assert_eq!(planned.body["cache"], "hit");
-    if planned.body["status"] == "found" {
-        check_path(&scene, &planned.body["path"]);
-        let last = planned.body["path"]["waypoints"]
-            .as_array()
-            .unwrap()
-            .last()
-            .unwrap()
-            .clone();
-        let p: Vec<f64> = serde_json::from_value(last["position"].clone()).unwrap();
-        assert!((p[0].powi(2) + (p[1] - 20.0).powi(2) + p[2].powi(2)).sqrt() < 1e-6);
-    }
+    // Found (a regression to `no_path` fails here), from the start to the position.
+    assert_eq!(planned.body["status"], "found", "{:?}", planned.body);
+    check_query_path(
+        &scene,
+        &planned.body["path"],
+        &paper_start(),
+        &raw["goal"],
+        1e-6,
+    );
 
     let batch = json!({"scene_id": id, "queries": [
         {"start": paper_start(), "goal": paper_goal()},
@@ -76,10 +74,21 @@ async fn scenes_plan_batch_export_and_delete() {
     let results = answered.body["results"].as_array().unwrap();
     assert_eq!(results.len(), 4);
     assert_eq!(results[0]["status"], "found");
-    check_path(&scene, &results[0]["path"]);
-    if results[1]["status"] == "found" {
-        check_path(&scene, &results[1]["path"]);
-    }
+    check_query_path(
+        &scene,
+        &results[0]["path"],
+        &paper_start(),
+        &paper_goal(),
+        1e-6,
+    );
+    assert_eq!(results[1]["status"], "found", "{:?}", results[1]);
+    check_query_path(
+        &scene,
+        &results[1]["path"],
+        &paper_start(),
+        &json!({"position": [0, 20, 0]}),
+        1e-6,
+    );
     assert_eq!(results[2]["status"], "invalid");
     assert_eq!(results[2]["error"]["code"], "start_invalid");
     assert_eq!(results[2]["error"]["field"], "queries[2].start.joints[1]");
