@@ -3,7 +3,7 @@
 the server; see that file for the one command).
 
 With a server on --url: prepares the paper scene (and, in the full run, two more seeds for
-build-time medians), writes the request bodies with core/examples/loadtest_pairs.rs
+build-time medians), writes the request bodies with bench-tools/src/bin/loadtest_pairs.rs
 (seeded, >= 1,000 distinct pairs, half hard), then runs the phases, round after round so
 every ratio comes from interleaved measurements:
 
@@ -35,6 +35,10 @@ import urllib.request
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 LUA = os.path.join(ROOT, "scripts", "wrk-plan.lua")
+# Floors of every phase: at least this many 2xx answers, and this share of all answers
+# (the documented 503s of an overloaded server included in the rest).
+MIN_OK = 100
+MIN_OK_SHARE = 0.9
 
 
 def http(url, body=None, timeout=30):
@@ -179,7 +183,14 @@ def run_oha(oha, url, path, bodies, duration, rate, connections):
     d = json.loads(p.stdout)
     s, pct = d["summary"], d["latencyPercentiles"]
     codes = {int(k): v for k, v in d.get("statusCodeDistribution", {}).items()}
-    errors = sum(d.get("errorDistribution", {}).values())
+    # oha's error kinds by message: the requests it aborts in flight at the deadline are
+    # expected ("aborted due to deadline"); timeouts (its -t) and every other error
+    # (connection refused or reset, ...) count.
+    dist = d.get("errorDistribution", {})
+    timeouts = sum(v for k, v in dist.items() if "timeout" in k.lower() or "timed out" in k.lower())
+    errors = sum(v for k, v in dist.items()
+                 if "deadline" not in k.lower() and "timeout" not in k.lower()
+                 and "timed out" not in k.lower())
     us = lambda k: None if pct.get(k) is None else round(pct[k] * 1e6)
     shown = [os.path.basename(oha)] + [
         os.path.relpath(x, ROOT) if x == bodies else x for x in cmd[1:-1]] + ["URL" + path]
@@ -189,10 +200,11 @@ def run_oha(oha, url, path, bodies, duration, rate, connections):
         "p99_us": us("p99"), "p999_us": us("p99.9"),
         "max_us": round(s["slowest"] * 1e6) if s.get("slowest") else None,
         "ok": sum(v for k, v in codes.items() if 200 <= k < 300),
-        "s503": codes.get(503, 0),
+        # oha reports no headers, so no 503 of an oha phase can be checked for its
+        # Retry-After: all of them count as bare.
+        "s503": 0, "s503_bare": codes.get(503, 0),
         "other": sum(v for k, v in codes.items() if not (200 <= k < 300 or k == 503)),
-        # oha aborts the requests in flight at the deadline: counted, not errors.
-        "socket_errors": errors, "timeouts": 0, "command": " ".join(shown),
+        "socket_errors": errors, "timeouts": timeouts, "command": " ".join(shown),
     }
 
 
@@ -549,8 +561,15 @@ def main():
         for k, r in rnd.items():
             if r["other"]:
                 problems.append(f"{k}: {r['other']} answers neither 2xx nor 503")
-            if r["ok"] <= 0:
-                problems.append(f"{k}: no 2xx answer")
+            answered = r["ok"] + r["s503"] + r.get("s503_bare", 0) + r["other"]
+            if r["ok"] < MIN_OK or r["ok"] < MIN_OK_SHARE * answered:
+                problems.append(f"{k}: {r['ok']} 2xx answers of {answered} (floor: "
+                                f"{MIN_OK} and {MIN_OK_SHARE:.0%})")
+            if r.get("s503_bare"):
+                problems.append(f"{k}: {r['s503_bare']} 503 answers without a numeric "
+                                "Retry-After (or from oha, which cannot show it)")
+            if r.get("socket_errors"):
+                problems.append(f"{k}: {r['socket_errors']} socket errors")
             if r.get("timeouts"):
                 problems.append(f"{k}: {r['timeouts']} client timeouts")
             for f in ("p50_us", "p90_us", "p99_us", "p999_us"):

@@ -11,7 +11,7 @@
 #                               do not parse; nothing in the tree changes
 #
 # What it does: builds the release binary and the body generator
-# (core/examples/loadtest_pairs.rs); starts `armplan serve` on a free loopback port with a
+# (bench-tools/src/bin/loadtest_pairs.rs); starts `armplan serve` on a free loopback port with a
 # temporary data directory; prepares the paper scene (api/examples/paper-scene.json, 2,000
 # samples); writes >= 1,000 distinct seeded start/goal pairs, half of them hard (the
 # straight joint motion collides, by our certified check_motion); then drives
@@ -47,9 +47,9 @@ results="${LOADTEST_RESULTS:-$root/target/loadtest/$mode}"
 
 echo "== build (release)" >&2
 cargo build --release --locked --quiet --bin armplan
-cargo build --release --locked --quiet -p armplan-core --example loadtest_pairs
+cargo build --release --locked --quiet -p armplan-bench-tools --bin loadtest_pairs
 exe="$root/target/release/armplan"
-pairs_exe="$root/target/release/examples/loadtest_pairs"
+pairs_exe="$root/target/release/loadtest_pairs"
 
 echo "== load generators" >&2
 if ! command -v wrk >/dev/null 2>&1; then

@@ -12,12 +12,14 @@
 --     answers, so a run is bounded in requests as well as in time (-d).
 --
 -- At the end it prints one line `WRK_JSON {...}` with requests, duration, throughput,
--- latency percentiles (us), status counts (2xx, 503, other), socket errors and the median
--- and p99 of the server-side plan time (`timing_us.total`, from answers that carry it).
+-- latency percentiles (us), status counts (2xx; 503 with a numeric `Retry-After`, the
+-- documented overload answer; 503 without one; other), socket errors and timeouts, and
+-- the median and p99 of the server-side plan time (`timing_us.total`, from answers that
+-- carry it).
 local bodies = {}
 local next_index = 1
 -- Globals: done() reads them from every thread with thread:get.
-counts = { ok = 0, s503 = 0, other = 0 }
+counts = { ok = 0, s503 = 0, s503_bare = 0, other = 0 }
 server_us = {}
 local threads = {}
 
@@ -96,21 +98,27 @@ function response(status, headers, body)
             end
         end
     elseif status == 503 then
-        counts.s503 = counts.s503 + 1
+        local retry = headers["retry-after"] or headers["Retry-After"]
+        if retry and string.match(retry, "^%s*%d+%s*$") then
+            counts.s503 = counts.s503 + 1
+        else
+            counts.s503_bare = counts.s503_bare + 1
+        end
     else
         counts.other = counts.other + 1
     end
-    if max_per_thread and counts.ok + counts.s503 + counts.other >= max_per_thread then
+    if max_per_thread and counts.ok + counts.s503 + counts.s503_bare + counts.other >= max_per_thread then
         wrk.thread:stop()
     end
 end
 
 function done(summary, latency, requests)
-    local ok, s503, other = 0, 0, 0
+    local ok, s503, s503_bare, other = 0, 0, 0, 0
     local all = {}
     for _, t in ipairs(threads) do
         local c = t:get("counts")
         ok, s503, other = ok + c.ok, s503 + c.s503, other + c.other
+        s503_bare = s503_bare + c.s503_bare
         local s = t:get("server_us")
         for i = 1, #s do
             all[#all + 1] = s[i]
@@ -128,13 +136,13 @@ function done(summary, latency, requests)
     print(string.format(
         'WRK_JSON {"requests": %d, "duration_s": %.3f, "rps": %.1f, '
         .. '"p50_us": %d, "p90_us": %d, "p99_us": %d, "p999_us": %d, "max_us": %d, '
-        .. '"ok": %d, "s503": %d, "other": %d, '
+        .. '"ok": %d, "s503": %d, "s503_bare": %d, "other": %d, '
         .. '"socket_errors": %d, "timeouts": %d, '
         .. '"server_n": %d, "server_p50_us": %d, "server_p99_us": %d}',
         summary.requests, secs, summary.requests / secs,
         latency:percentile(50), latency:percentile(90), latency:percentile(99),
         latency:percentile(99.9), latency.max,
-        ok, s503, other,
+        ok, s503, s503_bare, other,
         e.connect + e.read + e.write, e.timeout,
         #all, pct(all, 0.5), pct(all, 0.99)))
 end

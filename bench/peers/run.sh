@@ -25,8 +25,8 @@ results="${PEERS_RESULTS:-$root/bench/peers/results/$mode}"
 venv="$root/target/peers-venv"
 
 echo "== build (release)" >&2
-cargo build --release --quiet -p armplan-core --example export_peer_inputs
-exe="$root/target/release/examples/export_peer_inputs"
+cargo build --release --quiet -p armplan-bench-tools --bin export_peer_inputs
+exe="$root/target/release/export_peer_inputs"
 
 echo "== python environment ($venv)" >&2
 if [ ! -x "$venv/bin/python" ]; then

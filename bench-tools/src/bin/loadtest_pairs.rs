@@ -5,7 +5,7 @@
 //! interleaved so that any run of consecutive bodies is half hard.
 //!
 //! ```text
-//! cargo run --release -p armplan-core --example loadtest_pairs -- \
+//! cargo run --release -p armplan-bench-tools --bin loadtest_pairs -- \
 //!     --scene-id ID --pairs 2000 --seed 7 --batch 16 --out DIR
 //! ```
 //!
@@ -26,6 +26,7 @@ use armplan_core::sampling;
 use armplan_core::scene::Scene;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use serde_json::{Value, json};
 use std::collections::HashSet;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -74,19 +75,6 @@ impl Options {
     }
 }
 
-fn joints_json(q: &[Real]) -> String {
-    let mut s = String::from("[");
-    for (i, v) in q.iter().enumerate() {
-        if i > 0 {
-            s.push_str(", ");
-        }
-        // Shortest round-trip form: the server reads back exactly these values.
-        write!(s, "{v:?}").expect("writing to a String");
-    }
-    s.push(']');
-    s
-}
-
 fn main() -> Result<(), Error> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let o = Options::parse(&args)?;
@@ -131,44 +119,33 @@ fn main() -> Result<(), Error> {
     }
 
     std::fs::create_dir_all(&o.out)?;
-    let query = |(a, b): &(Vec<Real>, Vec<Real>)| {
-        format!(
-            "\"start\": {{\"joints\": {}}}, \"goal\": {{\"joints\": {}}}",
-            joints_json(a),
-            joints_json(b)
-        )
-    };
+    // serde_json writes each f64 in its shortest round-trip form: the server reads back
+    // exactly these values.
+    let query =
+        |(a, b): &(Vec<Real>, Vec<Real>)| json!({"start": {"joints": a}, "goal": {"joints": b}});
     let (mut table, mut opt) = (String::new(), String::new());
     for p in &pairs {
         let q = query(p);
+        let body = json!({"scene_id": id, "start": q["start"], "goal": q["goal"],
+                          "options": {"optimize": false}});
+        writeln!(table, "{body}")?;
         writeln!(
-            table,
-            "{{\"scene_id\": \"{id}\", {q}, \"options\": {{\"optimize\": false}}}}"
+            opt,
+            "{}",
+            json!({"scene_id": id, "start": q["start"], "goal": q["goal"]})
         )?;
-        writeln!(opt, "{{\"scene_id\": \"{id}\", {q}}}")?;
     }
     let mut batch = String::new();
     for chunk in pairs.chunks(o.batch) {
-        let qs: Vec<String> = chunk.iter().map(|p| format!("{{{}}}", query(p))).collect();
-        writeln!(
-            batch,
-            "{{\"scene_id\": \"{id}\", \"queries\": [{}]}}",
-            qs.join(", ")
-        )?;
+        let qs: Vec<Value> = chunk.iter().map(query).collect();
+        writeln!(batch, "{}", json!({"scene_id": id, "queries": qs}))?;
     }
     std::fs::write(o.out.join("plan-table.jsonl"), table)?;
     std::fs::write(o.out.join("plan-opt.jsonl"), opt)?;
     std::fs::write(o.out.join("batch.jsonl"), batch)?;
-    std::fs::write(
-        o.out.join("pairs.json"),
-        format!(
-            "{{\"scene_id\": \"{id}\", \"seed\": {}, \"pairs\": {}, \"hard\": {hard}, \
-             \"uniform_straight_free\": {uniform_free}, \"batch\": {}}}\n",
-            o.seed,
-            pairs.len(),
-            o.batch
-        ),
-    )?;
+    let summary = json!({"scene_id": id, "seed": o.seed, "pairs": pairs.len(), "hard": hard,
+                         "uniform_straight_free": uniform_free, "batch": o.batch});
+    std::fs::write(o.out.join("pairs.json"), format!("{summary}\n"))?;
     eprintln!(
         "{} distinct pairs ({hard} hard; {uniform_free} of the uniform ones straight-free), \
          written to {}",

@@ -16,7 +16,7 @@
 //!   `plan FIRST COUNT`, `validity ROUNDS` (our cost per state check), `quit`.
 //!
 //! ```text
-//! cargo run --release -p armplan-core --example export_peer_inputs -- export --out bench/peers/results
+//! cargo run --release -p armplan-bench-tools --bin export_peer_inputs -- export --out bench/peers/results
 //! ```
 
 use armplan_core::all_pairs::{self, Engine, Graph};
