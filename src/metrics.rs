@@ -11,10 +11,11 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-/// Upper bounds (seconds) of the request latency buckets.
-const HTTP_BUCKETS: [f64; 16] = [
-    0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5,
-    10.0, 30.0,
+/// Upper bounds (seconds) of the request latency buckets (from 10 us: `/healthz` and
+/// table-path plans answer in tens of microseconds).
+const HTTP_BUCKETS: [f64; 19] = [
+    0.00001, 0.000025, 0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
+    0.1, 0.25, 0.5, 1.0, 2.5, 10.0, 30.0,
 ];
 /// Upper bounds (seconds) of the build duration buckets.
 const BUILD_BUCKETS: [f64; 12] = [
