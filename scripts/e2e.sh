@@ -7,7 +7,8 @@
 # target/release/armplan (built if missing) on a free loopback port with a temporary data
 # directory, tests it and stops it. Installs what is missing: Debian's chromium and
 # chromium-driver (only when /usr/bin/chromium is absent) and web/node_modules (npm ci).
-# Runs the page's unit tests (node --test web/test/) first. The screenshot goes to
+# Checks that the committed web/dist is what web/src builds to (rebuilds it; fails on a
+# difference). Runs the page's unit tests (node --test web/test/) first. The screenshot goes to
 # docs/viewer.png (SCREENSHOT overrides).
 set -euo pipefail
 
@@ -25,6 +26,21 @@ fi
 if [ ! -f web/node_modules/playwright-core/package.json ]; then
   echo "e2e: npm ci in web/" >&2
   (cd web && npm ci --no-audit --no-fund --loglevel=error)
+fi
+
+# The binary embeds the committed web/dist, which the e2e test below drives; the unit
+# tests read web/src. Rebuild web/dist from web/src (vite, the locked versions) and fail
+# if it differs from what is committed, so the page tested is the page built from the
+# sources tested. Skipped with ARMPLAN_E2E_NO_DIST_CHECK=1 (a dev server, say).
+if [ "${ARMPLAN_E2E_NO_DIST_CHECK:-}" != 1 ] && git -C "$root" rev-parse --git-dir >/dev/null 2>&1; then
+  echo "e2e: rebuilding web/dist to compare with the committed one" >&2
+  (cd web && npm run build --silent >/dev/null)
+  changed=$(git -C "$root" status --porcelain --untracked-files=all -- web/dist)
+  if [ -n "$changed" ]; then
+    echo "e2e: web/dist is not what web/src builds to; run (cd web && npm ci && npm run build) and commit web/dist:" >&2
+    echo "$changed" >&2
+    exit 1
+  fi
 fi
 
 server_pid=""
