@@ -2,18 +2,18 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
-        "assets/index-B2tU6u8e.js",
-        "\"0549a679df5c796739b555409459593e\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-B2tU6u8e.js")),
-    ),
-    (
         "assets/index-B5PPd9XN.css",
         "\"50f0ca941aacda7f3d5fd8661f168732\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-B5PPd9XN.css")),
     ),
     (
+        "assets/index-Dyyn4INm.js",
+        "\"966fdb33000512290b216d54b1ed6190\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-Dyyn4INm.js")),
+    ),
+    (
         "index.html",
-        "\"1f8d26506863d1e64fa98f0f3b936e2d\"",
+        "\"8cb1608c7b0378697745ab19cf8c6457\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]
