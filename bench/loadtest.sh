@@ -7,8 +7,11 @@
 #                               docs/performance.png
 #   bench/loadtest.sh --smoke   smoke run (about 20 s of load after the build): one round
 #                               of 2 s saturation phases with wrk; fails on any answer that
-#                               is neither 2xx nor a documented 503, or on percentiles that
-#                               do not parse; nothing in the tree changes
+#                               is neither 2xx nor a 503 with Retry-After, on fewer than
+#                               100 (or 90% of answers) 2xx per phase, on socket errors or
+#                               timeouts, on percentiles that do not parse, or on a server
+#                               that logs an ERROR or does not stop cleanly; nothing in the
+#                               tree changes
 #
 # What it does: builds the release binary and the body generator
 # (bench-tools/src/bin/loadtest_pairs.rs); starts `armplan serve` on a free loopback port with a
@@ -80,26 +83,15 @@ fi
 
 echo "== server" >&2
 mkdir -p "$results"
-port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-data=$(mktemp -d)
-log="$results/server.log"
-"$exe" serve --listen "127.0.0.1:$port" --data-dir "$data" >"$log" 2>&1 &
-server=$!
-stop() {
-  if kill -0 "$server" 2>/dev/null; then
-    kill -TERM "$server" 2>/dev/null || true
-    wait "$server" 2>/dev/null || true
-  fi
-  rm -rf "$data"
-}
-trap stop EXIT
-url="http://127.0.0.1:$port"
-for _ in $(seq 1 100); do
-  if curl -fsS "$url/healthz" >/dev/null 2>&1; then break; fi
-  sleep 0.1
-done
-curl -fsS "$url/healthz" >/dev/null
+source scripts/lib.sh
+armplan_start "$results/server.log" --
+server=$ARMPLAN_PID
+url=$ARMPLAN_URL
 
 echo "== load ($mode; results in $results)" >&2
+status=0
 "$python" bench/loadtest.py --url "$url" --out "$results" --pairs-exe "$pairs_exe" \
-  --server-pid "$server" --command "bench/loadtest.sh${1:+ $1}" "${extra[@]}"
+  --server-pid "$server" --command "bench/loadtest.sh${1:+ $1}" "${extra[@]}" || status=$?
+armplan_stop
+armplan_log_clean "$results/server.log"
+exit "$status"
