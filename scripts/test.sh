@@ -11,12 +11,15 @@
 #  5. hadolint on the Dockerfile;
 #  6. the server stopped with SIGTERM (it must exit 0: graceful shutdown), and its log
 #     free of ERROR lines;
-#  7. the web viewer's end-to-end test in headless Chromium (scripts/e2e.sh);
+#  7. the web viewer's end-to-end test in headless Chromium (scripts/e2e.sh; it first
+#     rebuilds web/dist and fails if it differs from the committed one);
 #  8. the load test's smoke run (bench/loadtest.sh --smoke: its own server, a few seconds
 #     of wrk load on /healthz, /v1/plan and /v1/plan/batch; fails on answers that are
-#     neither 2xx nor a documented 503, or on percentiles that do not parse);
-#  9. the short soak (scripts/soak.sh: 45 s of mixed load, every path re-verified by an
-#     independent checker, memory and latency bounds).
+#     neither 2xx nor a 503 with Retry-After, on too few 2xx answers, on socket errors or
+#     timeouts, or on percentiles that do not parse);
+#  9. the short soak (scripts/soak.sh: 45 s of mixed load, every path re-verified by the
+#     test kit's independent oracle, GET after every DELETE, memory and latency bounds,
+#     floors on the paths verified and on the share of plans found).
 #
 # Needs: the Rust toolchain, python3 with venv, curl; network access to crates.io, PyPI and
 # Debian's packages only (wrk, installed by the smoke run when missing). Python tools go
