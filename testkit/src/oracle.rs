@@ -39,7 +39,7 @@ pub const CLEARANCE_TOLERANCE: f64 = 1e-9;
 /// Joint values may exceed their limits by this much (radians).
 pub const LIMIT_TOLERANCE: f64 = 1e-9;
 /// Reported positions may differ from the oracle's FK by this much per unit of reach.
-pub const POSITION_TOLERANCE: f64 = 1e-6;
+pub const POSITION_TOLERANCE: f64 = 1e-9;
 
 /// A point or vector.
 pub type V3 = [f64; 3];
@@ -439,14 +439,15 @@ pub fn point_distance(s: &Solid, p: V3) -> f64 {
 }
 
 /// Distance from the segment `a b` to the solid: golden-section search of the convex
-/// function `t -> point_distance(a + t (b - a))` on `[0, 1]` (64 steps, then the ends).
+/// function `t -> point_distance(a + t (b - a))` on `[0, 1]` (48 steps: `t` to 1e-10, then
+/// the ends).
 pub fn segment_distance(s: &Solid, a: V3, b: V3) -> f64 {
     let at = |t: f64| point_distance(s, add(a, scale(sub(b, a), t)));
     let g = (5f64.sqrt() - 1.0) / 2.0;
     let (mut lo, mut hi) = (0.0, 1.0);
     let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
     let (mut f1, mut f2) = (at(x1), at(x2));
-    for _ in 0..64 {
+    for _ in 0..48 {
         if f1 == 0.0 || f2 == 0.0 {
             return 0.0;
         }

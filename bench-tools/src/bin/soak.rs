@@ -109,7 +109,7 @@ fn args() -> Args {
         report: None,
         seed: 1,
         min_paths: 50,
-        min_found: 0.5,
+        min_found: 0.9,
     };
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
