@@ -70,27 +70,36 @@ URL=$ARMPLAN_URL
 curl -fsS "$URL/healthz"; echo
 ARMPLAN_LISTEN="127.0.0.1:$ARMPLAN_PORT" target/release/armplan healthcheck
 
-step "a prepared scene for the stateful and path-parameter tests"
+step "prepared scenes for the path-parameter tests (one to read, one to delete)"
+prepare() {
+    local id
+    id=$(curl -fsS -X POST -H 'Content-Type: application/json' -d "$1" "$URL/v1/scenes" \
+        | python3 -c 'import json, sys; print(json.load(sys.stdin)["scene_id"])')
+    for _ in $(seq 1 300); do
+        if curl -fsS "$URL/v1/scenes/$id" | grep -q '"status":"ready"'; then break; fi
+        sleep 0.1
+    done
+    curl -fsS "$URL/v1/scenes/$id" | grep -q '"status":"ready"'
+    echo "$id"
+}
 SCENE='{"robot": "pi-5dof", "obstacles": [{"type": "box", "center": [6.5, 15.5, 9.0], "size": [10, 13, 10]}], "roadmap": {"samples": 300, "seed": 1}}'
-SCENE_ID=$(curl -fsS -X POST -H 'Content-Type: application/json' -d "$SCENE" "$URL/v1/scenes" \
-    | python3 -c 'import json, sys; print(json.load(sys.stdin)["scene_id"])')
-for _ in $(seq 1 300); do
-    if curl -fsS "$URL/v1/scenes/$SCENE_ID" | grep -q '"status":"ready"'; then break; fi
-    sleep 0.1
-done
-curl -fsS "$URL/v1/scenes/$SCENE_ID" | grep -q '"status":"ready"'
-echo "scene $SCENE_ID ready"
+SCENE_ID=$(prepare "$SCENE")
+DELETE_SCENE_ID=$(prepare "${SCENE/\"seed\": 1/\"seed\": 2}")
+[[ $SCENE_ID != "$DELETE_SCENE_ID" ]]
+echo "scene $SCENE_ID ready (read), scene $DELETE_SCENE_ID ready (deleted by the run)"
 
 step "schemathesis against openapi.yaml (checks: all; see schemathesis.toml)"
 # One worker: with two, schemathesis 4.32.5 once failed with an internal error of its own
 # (a hypothesis FlakyFailure from a KeyError in hypothesis's lambda-source cache while two
 # threads generated coverage cases), not a finding about the service.
-ARMPLAN_TEST_SCENE_ID="$SCENE_ID" "$VENV/bin/schemathesis" --no-color --config-file schemathesis.toml \
+ARMPLAN_TEST_SCENE_ID="$SCENE_ID" ARMPLAN_TEST_DELETE_SCENE_ID="$DELETE_SCENE_ID" \
+    "$VENV/bin/schemathesis" --no-color --config-file schemathesis.toml \
     run openapi.yaml --url "$URL" --checks all --exclude-checks ensure_resource_availability \
     --max-examples 30 --workers 1 --request-timeout 30 --max-time 150 \
     --suppress-health-check too_slow
 
-step "graceful stop (SIGTERM; exit status 0); no ERROR in the server's log"
+step "the read scene outlived the run; graceful stop (exit status 0); no ERROR in the log"
+curl -fsS "$URL/v1/scenes/$SCENE_ID" | grep -q '"status":"ready"'
 armplan_stop
 armplan_log_clean "$LOG"
 
