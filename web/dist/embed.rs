@@ -2,18 +2,18 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
+        "assets/index-BvFeFEo_.js",
+        "\"ba26074a18c7d980069ebc021eb4ab73\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-BvFeFEo_.js")),
+    ),
+    (
         "assets/index-COyN0fGY.css",
         "\"00adb86bb45d1420ff9c22ea31885303\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-COyN0fGY.css")),
     ),
     (
-        "assets/index-TWvzva1O.js",
-        "\"8e225c1c4748ced29ab7e63dd520645d\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-TWvzva1O.js")),
-    ),
-    (
         "index.html",
-        "\"9647f6eed934ece5b5729aff14f33645\"",
+        "\"a9153f200bb16cc3f25d7241afa7a1eb\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]

@@ -563,7 +563,7 @@ function showPlan(res, roundTripMs) {
       ['max joint step (rad)', fmt(res.path.max_joint_step)],
     );
   }
-  rows.push(...['total', 'connect', 'table', 'optimize', 'refine', 'shortcut', 'verify'].map((k) => [`${k} (µs)`, t[k] ?? '']));
+  rows.push(...['total', 'connect', 'table', 'local', 'optimize', 'refine', 'shortcut', 'verify', 'other'].map((k) => [`${k} (µs)`, t[k] ?? '']));
   rows.push(['round trip (ms)', roundTripMs.toFixed(1)]);
   if (res.detail) rows.push(['detail', res.detail]);
   kvTable($('plan-result'), rows);
