@@ -3,9 +3,9 @@
 #
 #   scripts/e2e.sh [URL]
 #
-# With a URL (or ARMPLAN_URL), tests that running server. Without, starts
-# target/release/armplan (built if missing) on a free loopback port with a temporary data
-# directory, tests it and stops it. Installs what is missing: Debian's chromium and
+# With a URL (or ARMPLAN_URL), tests that running server. Without, builds and starts
+# target/release/armplan with scripts/lib.sh (free loopback port, temporary data
+# directory), tests it, fails on ERROR lines in its log and stops it. Installs what is missing: Debian's chromium and
 # chromium-driver (only when /usr/bin/chromium is absent) and web/node_modules (npm ci).
 # Checks that the committed web/dist is what web/src builds to (rebuilds it; fails on a
 # difference). Runs the page's unit tests (node --test web/test/) first. The screenshot goes to
@@ -43,35 +43,14 @@ if [ "${ARMPLAN_E2E_NO_DIST_CHECK:-}" != 1 ] && git -C "$root" rev-parse --git-d
   fi
 fi
 
-server_pid=""
-data_dir=""
-cleanup() {
-  if [ -n "$server_pid" ]; then
-    kill "$server_pid" 2>/dev/null || true
-    wait "$server_pid" 2>/dev/null || true
-  fi
-  if [ -n "$data_dir" ]; then rm -rf "$data_dir"; fi
-}
-trap cleanup EXIT
-
+log=""
 if [ -z "$url" ]; then
-  bin="$root/target/release/armplan"
   cargo build --release --bin armplan  # a no-op when up to date; embeds the current web/dist
-  port=$(node -e 'const s=require("net").createServer().listen(0,"127.0.0.1",()=>{console.log(s.address().port);s.close()})')
-  data_dir=$(mktemp -d)
-  "$bin" serve --listen "127.0.0.1:$port" --data-dir "$data_dir/data" >"$data_dir/server.log" 2>&1 &
-  server_pid=$!
-  for _ in $(seq 1 100); do
-    if "$bin" healthcheck --listen "127.0.0.1:$port" --timeout-ms 500 >/dev/null 2>&1; then break; fi
-    if ! kill -0 "$server_pid" 2>/dev/null; then
-      echo "e2e: the server exited" >&2
-      cat "$data_dir/server.log" >&2
-      exit 1
-    fi
-    sleep 0.2
-  done
-  url="http://127.0.0.1:$port"
-  echo "e2e: server on $url (pid $server_pid)" >&2
+  source scripts/lib.sh
+  log=$(mktemp)
+  armplan_start "$log"
+  url=$ARMPLAN_URL
+  echo "e2e: server on $url (pid $ARMPLAN_PID)" >&2
 fi
 
 # The page's pure modules first (FK against the FK example, the animation timeline).
@@ -79,8 +58,13 @@ node --test web/test/
 
 status=0
 node web/e2e/viewer.e2e.mjs "$url" || status=$?
-if [ "$status" -ne 0 ] && [ -n "$data_dir" ]; then
-  echo "e2e: server log (last 40 lines):" >&2
-  tail -n 40 "$data_dir/server.log" >&2 || true
+if [ -n "$log" ]; then
+  if [ "$status" -ne 0 ]; then
+    echo "e2e: server log (last 40 lines):" >&2
+    tail -n 40 "$log" >&2 || true
+  fi
+  armplan_log_clean "$log" || status=1
+  armplan_stop || status=1
+  rm -f "$log"
 fi
 exit "$status"

@@ -77,6 +77,10 @@ pub struct Faults {
     /// A build of a scene whose `roadmap.seed` is this value panics (environment
     /// `ARMPLAN_FAULT_PANIC_SEED`, debug builds only).
     pub panic_on_seed: Option<u64>,
+    /// Every store write waits this many milliseconds before it writes its first file
+    /// (environment `ARMPLAN_FAULT_STORE_WRITE_DELAY_MS`, debug builds only): it holds the
+    /// write open so a test can `DELETE` the scene in the middle of it, every run.
+    pub store_write_delay_ms: Option<u64>,
 }
 
 impl Faults {
@@ -87,6 +91,9 @@ impl Faults {
         }
         Self {
             panic_on_seed: std::env::var("ARMPLAN_FAULT_PANIC_SEED")
+                .ok()
+                .and_then(|v| v.parse().ok()),
+            store_write_delay_ms: std::env::var("ARMPLAN_FAULT_STORE_WRITE_DELAY_MS")
                 .ok()
                 .and_then(|v| v.parse().ok()),
         }

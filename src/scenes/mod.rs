@@ -120,6 +120,8 @@ pub struct Scenes {
     work: Tracker,
     retry_after_s: u64,
     budget: Duration,
+    /// Held before each store write (a debug-build fault; see [`crate::config::Faults`]).
+    write_delay: Option<Duration>,
 }
 
 /// How a request's preparation stands once it has been looked up or started.
@@ -152,6 +154,11 @@ impl Scenes {
             work: Tracker::default(),
             retry_after_s: limits.retry_after_s,
             budget: limits.budget,
+            write_delay: limits
+                .faults
+                .store_write_delay_ms
+                .filter(|_| cfg!(debug_assertions))
+                .map(Duration::from_millis),
         })
     }
 
@@ -385,7 +392,11 @@ impl Scenes {
             let canonical = input.canonical;
             let (written, gone) = (store.clone(), id.clone());
             let scenes = self.clone();
+            let delay = self.write_delay;
             let save = move || {
+                if let Some(delay) = delay {
+                    std::thread::sleep(delay);
+                }
                 let stats = convert::stats(prepared.roadmap().stats());
                 let id = prepared.scene().hash().id();
                 written.save(&canonical, prepared.scene(), prepared.roadmap(), &stats);

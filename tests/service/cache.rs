@@ -216,42 +216,44 @@ async fn an_unwritable_data_dir_degrades_to_memory_only() {
 
 /// Regression: a `DELETE` that landed while the scene's roadmap was being written to the
 /// store found no file yet, and the write then put the scene back: `GET` after the `204`
-/// said `ready` (seen in the soak, 22 of 262 deletions), and a restart served it.
+/// said `ready` (seen in the soak, 22 of 262 deletions), and a restart served it. The
+/// debug-build fault `store_write_delay_ms` holds every write open for 400 ms before its
+/// first file, so the `DELETE` lands inside the write on every run (a timing race caught
+/// the old bug about 1 run in 5).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_scene_deleted_during_its_store_write_stays_deleted() {
     let dir = tempfile::tempdir().unwrap();
-    let (app, state) = service(config(Some(dir.path())));
-    // Large tables: the write takes tens of milliseconds.
-    let scene = paper(1500);
-    let id = call(&app, "POST", "/v1/scenes", Some(&scene)).await.body["scene_id"]
+    let held = Config {
+        faults: armplan::config::Faults {
+            store_write_delay_ms: Some(400),
+            ..Default::default()
+        },
+        ..config(Some(dir.path()))
+    };
+    let (app, state) = service(held);
+    let id = call(&app, "POST", "/v1/scenes", Some(&paper(SMALL)))
+        .await
+        .body["scene_id"]
         .as_str()
         .unwrap()
         .to_owned();
-    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
     while state.scenes().store_writes() == 0 {
         assert!(std::time::Instant::now() < deadline, "no store write seen");
-        tokio::time::sleep(Duration::from_micros(200)).await;
+        tokio::time::sleep(Duration::from_millis(1)).await;
     }
+    // The write is held before its first file: the `DELETE` is inside it.
     let r = call(&app, "DELETE", &format!("/v1/scenes/{id}"), None).await;
     assert_eq!(r.status, 204);
-    // From the answer on, whatever the writer still does: gone, and a plan by id cannot
-    // load it back from the store (the soak found a GET that said `ready` between the
-    // writer's last file and its clean-up).
+    // From the answer on: gone, and a plan by id cannot load it back from the store.
     let plan = serde_json::json!({"scene_id": id, "start": {"joints": [1.11, 1.23, -0.13, -4.07, 0.0]},
         "goal": {"joints": [1.57, 1.02, -1.82, -1.82, 0.0]}});
-    let mut polls = 0;
-    loop {
-        let writing = state.scenes().store_writes() > 0;
-        let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
-        assert_eq!(r.status, 404, "deleted, yet {:?}", r.body);
-        let r = call(&app, "POST", "/v1/plan", Some(&plan)).await;
-        assert_eq!(r.status, 404, "deleted, yet planned on: {:?}", r.body);
-        polls += 1;
-        if !writing && polls > 1 {
-            break;
-        }
-    }
+    let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
+    assert_eq!(r.status, 404, "deleted, yet {:?}", r.body);
+    let r = call(&app, "POST", "/v1/plan", Some(&plan)).await;
+    assert_eq!(r.status, 404, "deleted, yet planned on: {:?}", r.body);
     assert!(state.scenes().flush(Duration::from_secs(60)).await);
+    assert_eq!(state.scenes().store_writes(), 0);
     let r = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
     assert_eq!(r.status, 404, "deleted, yet {:?}", r.body);
     let left: Vec<_> = std::fs::read_dir(dir.path())

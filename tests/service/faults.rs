@@ -585,6 +585,7 @@ async fn a_panic_inside_a_build_fails_that_build_with_500_and_nothing_else() {
     let (app, state) = service(Config {
         faults: Faults {
             panic_on_seed: Some(SEED),
+            ..Faults::default()
         },
         ..config(None)
     });

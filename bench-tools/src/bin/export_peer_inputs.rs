@@ -28,11 +28,13 @@ use armplan_core::roadmap::{self, Roadmap, RoadmapParams};
 use armplan_core::sampling;
 use armplan_core::scene::{Obstacle, Scene};
 use armplan_core::termination::Termination;
+use npyz::WriterBuilder;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde_json::{Value, json};
 use std::collections::HashMap;
-use std::fmt::Write as _;
-use std::io::{BufRead, Write};
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -155,144 +157,35 @@ fn pool(threads: usize) -> rayon::ThreadPool {
 }
 
 // ---------------------------------------------------------------------------------------
-// NPY files (version 1.0, little-endian, C order): the few element types used here.
+// NPY files (`npyz`): the element types used here (f64, f32, u32, u8) in their default
+// dtypes (native byte order, little-endian on the hosts we run on), C order.
 
-trait NpyElem: Copy {
-    const DESCR: &'static str;
-    fn put(self, out: &mut Vec<u8>);
-    fn get(bytes: &[u8]) -> Self;
-    const SIZE: usize;
-}
-
-impl NpyElem for f64 {
-    const DESCR: &'static str = "<f8";
-    const SIZE: usize = 8;
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
-    }
-    fn get(b: &[u8]) -> Self {
-        f64::from_le_bytes(b.try_into().expect("8 bytes"))
-    }
-}
-
-impl NpyElem for f32 {
-    const DESCR: &'static str = "<f4";
-    const SIZE: usize = 4;
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
-    }
-    fn get(b: &[u8]) -> Self {
-        f32::from_le_bytes(b.try_into().expect("4 bytes"))
-    }
-}
-
-impl NpyElem for u32 {
-    const DESCR: &'static str = "<u4";
-    const SIZE: usize = 4;
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
-    }
-    fn get(b: &[u8]) -> Self {
-        u32::from_le_bytes(b.try_into().expect("4 bytes"))
-    }
-}
-
-impl NpyElem for u8 {
-    const DESCR: &'static str = "|u1";
-    const SIZE: usize = 1;
-    fn put(self, out: &mut Vec<u8>) {
-        out.push(self);
-    }
-    fn get(b: &[u8]) -> Self {
-        b[0]
-    }
-}
-
-fn write_npy<T: NpyElem>(path: &Path, shape: &[usize], data: &[T]) -> Result<(), Error> {
+/// Writes `data` (C order) as an NPY array of `shape`.
+fn write_npy<T: npyz::AutoSerialize + Copy>(
+    path: &Path,
+    shape: &[usize],
+    data: &[T],
+) -> Result<(), Error> {
     assert_eq!(shape.iter().product::<usize>(), data.len(), "{path:?}");
-    let dims: Vec<String> = shape.iter().map(usize::to_string).collect();
-    let shape_text = if dims.len() == 1 {
-        format!("({},)", dims[0])
-    } else {
-        format!("({})", dims.join(", "))
-    };
-    let mut header = format!(
-        "{{'descr': '{}', 'fortran_order': False, 'shape': {shape_text}, }}",
-        T::DESCR
-    );
-    // Magic (6) + version (2) + length (2) + header, padded with spaces to a multiple of
-    // 64 and ended by a newline.
-    let unpadded = 10 + header.len() + 1;
-    header.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
-    header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + data.len() * T::SIZE);
-    out.extend_from_slice(b"\x93NUMPY\x01\x00");
-    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
-    for &x in data {
-        x.put(&mut out);
-    }
-    std::fs::write(path, out)?;
+    let shape: Vec<u64> = shape.iter().map(|&d| d as u64).collect();
+    let mut writer = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&shape)
+        .writer(BufWriter::new(File::create(path)?))
+        .begin_nd()?;
+    writer.extend(data.iter().copied())?;
+    writer.finish()?;
     Ok(())
 }
 
 /// Reads an NPY file written by [`write_npy`]: returns the shape and the data.
-fn read_npy<T: NpyElem>(path: &Path) -> Result<(Vec<usize>, Vec<T>), Error> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    if bytes.len() < 10 || &bytes[..8] != b"\x93NUMPY\x01\x00" {
-        return Err(format!("{}: not an NPY 1.0 file", path.display()).into());
-    }
-    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let header = std::str::from_utf8(&bytes[10..10 + len])?;
-    if !header.contains(&format!("'descr': '{}'", T::DESCR)) {
-        return Err(format!("{}: expected dtype {}", path.display(), T::DESCR).into());
-    }
-    let open = header.find("'shape': (").ok_or("no shape")? + "'shape': (".len();
-    let close = open + header[open..].find(')').ok_or("bad shape")?;
-    let shape: Vec<usize> = header[open..close]
-        .split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .map(str::parse)
-        .collect::<Result<_, _>>()?;
-    let data: Vec<T> = bytes[10 + len..]
-        .chunks_exact(T::SIZE)
-        .map(T::get)
-        .collect();
-    if data.len() != shape.iter().product::<usize>() {
-        return Err(format!("{}: truncated", path.display()).into());
-    }
+fn read_npy<T: npyz::Deserialize>(path: &Path) -> Result<(Vec<usize>, Vec<T>), Error> {
+    let with_path = |e: std::io::Error| format!("{}: {e}", path.display());
+    let file = File::open(path).map_err(with_path)?;
+    let npy = npyz::NpyFile::new(BufReader::new(file)).map_err(with_path)?;
+    let shape = npy.shape().iter().map(|&d| d as usize).collect();
+    let data = npy.into_vec::<T>().map_err(with_path)?;
     Ok((shape, data))
-}
-
-// ---------------------------------------------------------------------------------------
-// A minimal JSON writer (the example needs nothing else, so the core gets no serde).
-
-fn json_f(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x}")
-    } else {
-        "null".into()
-    }
-}
-
-fn json_list<T>(v: &[T], f: impl Fn(&T) -> String) -> String {
-    let items: Vec<String> = v.iter().map(f).collect();
-    format!("[{}]", items.join(","))
-}
-
-fn json_floats(v: &[f64]) -> String {
-    json_list(v, |x| json_f(*x))
-}
-
-/// A JSON object from `(key, already-encoded value)` pairs.
-fn json_obj(fields: &[(&str, String)]) -> String {
-    let items: Vec<String> = fields.iter().map(|(k, v)| format!("\"{k}\":{v}")).collect();
-    format!("{{{}}}", items.join(","))
-}
-
-fn json_str(s: &str) -> String {
-    format!("\"{}\"", s.replace('\\', "\\\\").replace('"', "\\\""))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -342,36 +235,31 @@ fn graph_of_size(checker: &CollisionChecker, n: usize, seed: u64) -> (usize, Vec
     }
 }
 
-fn outcome_json(i: usize, kind: &str, out: &PlanOutcome, wall_us: f64) -> String {
+fn outcome_json(i: usize, kind: &str, out: &PlanOutcome, wall_us: f64) -> Value {
     let status = match &out.status {
         PlanStatus::Found { .. } => "found".to_string(),
         PlanStatus::NoPath { .. } => "no_path".to_string(),
         PlanStatus::InvalidStart(e) => format!("invalid_start: {e}"),
         PlanStatus::InvalidGoal(e) => format!("invalid_goal: {e}"),
     };
-    let mut fields = vec![
-        ("i", i.to_string()),
-        ("kind", json_str(kind)),
-        ("status", json_str(&status)),
-        ("found", (out.path().is_some()).to_string()),
-        (
-            "method",
-            out.path()
-                .and(out.method())
-                .map_or("null".into(), |m| json_str(m.name())),
-        ),
-        ("time_us", json_f(out.timing.total)),
-        ("wall_us", json_f(wall_us)),
-        ("timed_out", out.stats.timed_out.to_string()),
-    ];
+    let mut v = json!({
+        "i": i,
+        "kind": kind,
+        "status": status,
+        "found": out.path().is_some(),
+        "method": out.path().and(out.method()).map(|m| m.name()),
+        "time_us": out.timing.total,
+        "wall_us": wall_us,
+        "timed_out": out.stats.timed_out,
+    });
     if let Some(p) = out.path() {
-        fields.push(("cartesian_length", json_f(p.cartesian_length)));
-        fields.push(("joint_length", json_f(p.joint_length)));
-        fields.push(("max_joint_step", json_f(p.max_joint_step)));
-        let waypoints: Vec<String> = (0..p.len()).map(|k| json_floats(p.waypoint(k))).collect();
-        fields.push(("waypoints", format!("[{}]", waypoints.join(","))));
+        v["cartesian_length"] = json!(p.cartesian_length);
+        v["joint_length"] = json!(p.joint_length);
+        v["max_joint_step"] = json!(p.max_joint_step);
+        let waypoints: Vec<&[Real]> = (0..p.len()).map(|k| p.waypoint(k)).collect();
+        v["waypoints"] = json!(waypoints);
     }
-    json_obj(&fields)
+    v
 }
 
 fn plan_all(
@@ -450,18 +338,18 @@ fn export(o: &Options) -> Result<(), Error> {
             tet.tetrahedra().len(),
             median(&runs)
         );
-        delaunay.push(json_obj(&[
-            ("points", count.to_string()),
-            ("file", json_str(&file)),
-            ("tets_file", json_str(&tets_file)),
-            ("tets", tet.tetrahedra().len().to_string()),
-            ("duplicates", tet.duplicate_count().to_string()),
-            ("sample_attempts", s.attempts.to_string()),
-            ("ms_runs", json_floats(&runs)),
-            ("ms_median", json_f(median(&runs))),
-            ("ms_runs_1thread", json_floats(&single)),
-            ("ms_median_1thread", json_f(median(&single))),
-        ]));
+        delaunay.push(json!({
+            "points": count,
+            "file": file,
+            "tets_file": tets_file,
+            "tets": tet.tetrahedra().len(),
+            "duplicates": tet.duplicate_count(),
+            "sample_attempts": s.attempts,
+            "ms_runs": runs,
+            "ms_median": median(&runs),
+            "ms_runs_1thread": single,
+            "ms_median_1thread": median(&single),
+        }));
     }
 
     // The planner's roadmap graph, for the FK check and the record.
@@ -512,22 +400,22 @@ fn export(o: &Options) -> Result<(), Error> {
             median(&fw_runs),
             median(&dj_runs)
         );
-        apsp.push(json_obj(&[
-            ("n", size.to_string()),
-            ("edges", graph.edge_count().to_string()),
-            ("roadmap_samples", samples.to_string()),
-            ("edges_file", json_str(&fe)),
-            ("weights_file", json_str(&fw_)),
-            ("dist_file", json_str(&fd)),
-            ("auto_engine", json_str(Engine::Auto.resolve(&graph).name())),
-            ("reachable_pairs", reachable.to_string()),
-            ("fw_vs_dijkstra_max_abs", json_f(max_abs)),
-            ("fw_vs_dijkstra_reach_mismatch", reach_mismatch.to_string()),
-            ("fw_ms_runs", json_floats(&fw_runs)),
-            ("fw_ms_median", json_f(median(&fw_runs))),
-            ("dijkstra_ms_runs", json_floats(&dj_runs)),
-            ("dijkstra_ms_median", json_f(median(&dj_runs))),
-        ]));
+        apsp.push(json!({
+            "n": size,
+            "edges": graph.edge_count(),
+            "roadmap_samples": samples,
+            "edges_file": fe,
+            "weights_file": fw_,
+            "dist_file": fd,
+            "auto_engine": Engine::Auto.resolve(&graph).name(),
+            "reachable_pairs": reachable,
+            "fw_vs_dijkstra_max_abs": max_abs,
+            "fw_vs_dijkstra_reach_mismatch": reach_mismatch,
+            "fw_ms_runs": fw_runs,
+            "fw_ms_median": median(&fw_runs),
+            "dijkstra_ms_runs": dj_runs,
+            "dijkstra_ms_median": median(&dj_runs),
+        }));
     }
 
     // Queries and our planner's answers (one warm-up pass, then the recorded pass).
@@ -539,14 +427,16 @@ fn export(o: &Options) -> Result<(), Error> {
     write_npy(&dir.join("queries.npy"), &[qs.len(), 2, dof], &flat)?;
     let _ = plan_all(&prep, &qs, o.time_limit);
     let results = plan_all(&prep, &qs, o.time_limit);
-    let mut plans = String::from("[\n");
+    // One answer a line.
+    let mut plans = BufWriter::new(File::create(dir.join("plans_ours.json"))?);
+    plans.write_all(b"[\n")?;
     for (i, (out, wall)) in results.iter().enumerate() {
         let kind = if i < o.queries { "uniform" } else { "hard" };
-        let sep = if i + 1 < results.len() { ",\n" } else { "\n" };
-        let _ = write!(plans, "{}{sep}", outcome_json(i, kind, out, *wall));
+        serde_json::to_writer(&mut plans, &outcome_json(i, kind, out, *wall))?;
+        plans.write_all(if i + 1 < results.len() { b",\n" } else { b"\n" })?;
     }
-    plans.push_str("]\n");
-    std::fs::write(dir.join("plans_ours.json"), plans)?;
+    plans.write_all(b"]\n")?;
+    plans.flush()?;
     let found = results.iter().filter(|(r, _)| r.path().is_some()).count();
     eprintln!("export: {} queries, {found} found", qs.len());
 
@@ -582,93 +472,86 @@ fn export(o: &Options) -> Result<(), Error> {
     write_npy(&dir.join("model_valid.npy"), &[count], &valid)?;
 
     // meta.json
-    let joints = json_list(robot.joints(), |j| {
-        json_obj(&[
-            ("alpha", json_f(j.alpha)),
-            ("a", json_f(j.a)),
-            ("d", json_f(j.d)),
-            ("theta_offset", json_f(j.theta_offset)),
-            ("min", json_f(j.min)),
-            ("max", json_f(j.max)),
-        ])
-    });
-    let obstacles = json_list(scene.obstacles(), |ob| match ob {
-        Obstacle::Box {
-            center,
-            size,
-            rotation,
-        } => json_obj(&[
-            ("type", json_str("box")),
-            ("center", json_floats(center)),
-            ("size", json_floats(size)),
-            ("rotation", json_floats(rotation)),
-        ]),
-        other => json_obj(&[("type", json_str(&format!("{other:?}")))]),
-    });
+    let joints: Vec<Value> = robot
+        .joints()
+        .iter()
+        .map(|j| {
+            json!({
+                "alpha": j.alpha,
+                "a": j.a,
+                "d": j.d,
+                "theta_offset": j.theta_offset,
+                "min": j.min,
+                "max": j.max,
+            })
+        })
+        .collect();
+    let obstacles: Vec<Value> = scene
+        .obstacles()
+        .iter()
+        .map(|ob| match ob {
+            Obstacle::Box {
+                center,
+                size,
+                rotation,
+            } => json!({
+                "type": "box",
+                "center": center,
+                "size": size,
+                "rotation": rotation,
+            }),
+            other => json!({ "type": format!("{other:?}") }),
+        })
+        .collect();
     let t = &st.timing_ms;
-    let meta = json_obj(&[
-        (
-            "scene",
-            json_obj(&[
-                ("name", json_str("paper")),
-                ("samples", o.samples.to_string()),
-                ("seed", o.seed.to_string()),
-                ("margin", json_f(checker.margin())),
-                ("convention", json_str(&format!("{:?}", robot.convention()))),
-                ("joints", joints),
-                ("link_radii", json_floats(robot.link_radii())),
-                ("obstacles", obstacles),
-                ("trace_step", json_f(armplan_core::defaults::TRACE_STEP)),
-            ]),
-        ),
-        ("threads", threads.to_string()),
-        ("runs", o.runs.to_string()),
-        ("delaunay", format!("[{}]", delaunay.join(","))),
-        (
-            "roadmap",
-            json_obj(&[
-                ("points", st.points.to_string()),
-                ("nodes", st.nodes.to_string()),
-                ("edges", st.kept_edges.to_string()),
-                ("components", st.components.to_string()),
-                ("largest_component", st.largest_component.to_string()),
-                ("engine", json_str(st.engine)),
-                ("prepare_ms", json_f(prepare_ms)),
-                (
-                    "stage_ms",
-                    json_obj(&[
-                        ("sampling", json_f(t.sampling)),
-                        ("delaunay", json_f(t.delaunay)),
-                        ("continuation", json_f(t.continuation)),
-                        ("edges", json_f(t.edges)),
-                        ("tables", json_f(t.tables)),
-                        ("total", json_f(t.total)),
-                    ]),
-                ),
-            ]),
-        ),
-        ("apsp", format!("[{}]", apsp.join(","))),
-        (
-            "queries",
-            json_obj(&[
-                ("file", json_str("queries.npy")),
-                ("per_kind", o.queries.to_string()),
-                ("seed", o.query_seed.to_string()),
-                ("time_limit_s", json_f(o.time_limit)),
-                ("plans_file", json_str("plans_ours.json")),
-            ]),
-        ),
-        (
-            "model_check",
-            json_obj(&[
-                ("configs_file", json_str("model_configs.npy")),
-                ("clearance_file", json_str("model_clearance.npy")),
-                ("valid_file", json_str("model_valid.npy")),
-            ]),
-        ),
-        ("export_s", json_f(t_all.elapsed().as_secs_f64())),
-    ]);
-    std::fs::write(dir.join("meta.json"), meta + "\n")?;
+    let meta = json!({
+        "scene": {
+            "name": "paper",
+            "samples": o.samples,
+            "seed": o.seed,
+            "margin": checker.margin(),
+            "convention": format!("{:?}", robot.convention()),
+            "joints": joints,
+            "link_radii": robot.link_radii(),
+            "obstacles": obstacles,
+            "trace_step": armplan_core::defaults::TRACE_STEP,
+        },
+        "threads": threads,
+        "runs": o.runs,
+        "delaunay": delaunay,
+        "roadmap": {
+            "points": st.points,
+            "nodes": st.nodes,
+            "edges": st.kept_edges,
+            "components": st.components,
+            "largest_component": st.largest_component,
+            "engine": st.engine,
+            "prepare_ms": prepare_ms,
+            "stage_ms": {
+                "sampling": t.sampling,
+                "delaunay": t.delaunay,
+                "continuation": t.continuation,
+                "edges": t.edges,
+                "tables": t.tables,
+                "total": t.total,
+            },
+        },
+        "apsp": apsp,
+        "queries": {
+            "file": "queries.npy",
+            "per_kind": o.queries,
+            "seed": o.query_seed,
+            "time_limit_s": o.time_limit,
+            "plans_file": "plans_ours.json",
+        },
+        "model_check": {
+            "configs_file": "model_configs.npy",
+            "clearance_file": "model_clearance.npy",
+            "valid_file": "model_valid.npy",
+        },
+        "export_s": t_all.elapsed().as_secs_f64(),
+    });
+    std::fs::write(dir.join("meta.json"), serde_json::to_string(&meta)? + "\n")?;
     eprintln!(
         "export: wrote {} in {:.1} s",
         dir.display(),
@@ -688,23 +571,23 @@ fn split_edges(edges: &[(u32, u32, f32)]) -> (Vec<u32>, Vec<f32>) {
 
 fn serve(o: &Options) -> Result<(), Error> {
     let dir = &o.dir;
-    let meta = std::fs::read_to_string(dir.join("meta.json"))?;
+    let meta: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("meta.json"))?)?;
     // The few scalars serve needs, read back from our own meta.json.
-    let scalar = |key: &str| -> Result<f64, Error> {
-        let at = meta
-            .find(&format!("\"{key}\":"))
-            .ok_or_else(|| format!("meta.json has no {key}"))?
-            + key.len()
-            + 3;
-        let end = meta[at..]
-            .find([',', '}'])
-            .map(|e| at + e)
-            .ok_or("bad meta.json")?;
-        Ok(meta[at..end].trim().parse()?)
+    let scalar = |section: &str, key: &str| -> Result<&Value, Error> {
+        let v = &meta[section][key];
+        if v.is_number() {
+            Ok(v)
+        } else {
+            Err(format!("meta.json has no number {section}.{key}").into())
+        }
     };
-    let samples = scalar("samples")? as usize;
-    let seed = scalar("seed")? as u64;
-    let time_limit = scalar("time_limit_s")?;
+    let samples = scalar("scene", "samples")?
+        .as_u64()
+        .ok_or("bad scene.samples")? as usize;
+    let seed = scalar("scene", "seed")?.as_u64().ok_or("bad scene.seed")?;
+    let time_limit = scalar("queries", "time_limit_s")?
+        .as_f64()
+        .ok_or("bad queries.time_limit_s")?;
     let prep = Prepared::build(paper_scene(samples, seed), &Termination::never())?;
     let (qshape, qflat) = read_npy::<f64>(&dir.join("queries.npy"))?;
     let dof = qshape[2];
@@ -718,7 +601,7 @@ fn serve(o: &Options) -> Result<(), Error> {
 
     let stdin = std::io::stdin();
     let mut stdout = std::io::stdout().lock();
-    writeln!(stdout, "{}", json_obj(&[("ready", "true".into())]))?;
+    writeln!(stdout, "{}", json!({ "ready": true }))?;
     stdout.flush()?;
     for line in stdin.lock().lines() {
         let line = line?;
@@ -740,10 +623,7 @@ fn serve(o: &Options) -> Result<(), Error> {
                 let t = Instant::now();
                 let tet = pool.install(|| Tetrahedralization::new(pts))?;
                 let ms = ms_since(t);
-                json_obj(&[
-                    ("ms", json_f(ms)),
-                    ("tets", tet.tetrahedra().len().to_string()),
-                ])
+                json!({ "ms": ms, "tets": tet.tetrahedra().len() })
             }
             ["apsp", engine, n, threads] => {
                 let n: usize = n.parse()?;
@@ -769,7 +649,7 @@ fn serve(o: &Options) -> Result<(), Error> {
                     pool.install(|| all_pairs::compute(graph, engine, &Termination::never()))?;
                 let ms = ms_since(t);
                 drop(table);
-                json_obj(&[("ms", json_f(ms))])
+                json!({ "ms": ms })
             }
             ["validity", rounds] => {
                 // The cost of one state check of ours (FK + capsules vs box), per state.
@@ -781,7 +661,7 @@ fn serve(o: &Options) -> Result<(), Error> {
                         .count()
                 });
                 let per_state_ns = median(&runs) * 1e6 / (flat.len() / dof) as f64;
-                json_obj(&[("ns_per_state", json_f(per_state_ns))])
+                json!({ "ns_per_state": per_state_ns })
             }
             ["plan", first, count] => {
                 let first: usize = first.parse()?;
@@ -789,20 +669,86 @@ fn serve(o: &Options) -> Result<(), Error> {
                 let results = plan_all(&prep, &qs[first..end], time_limit);
                 let us: Vec<f64> = results.iter().map(|(r, _)| r.timing.total).collect();
                 let wall: Vec<f64> = results.iter().map(|(_, w)| *w).collect();
-                let found: Vec<String> = results
-                    .iter()
-                    .map(|(r, _)| r.path().is_some().to_string())
-                    .collect();
-                json_obj(&[
-                    ("time_us", json_floats(&us)),
-                    ("wall_us", json_floats(&wall)),
-                    ("found", format!("[{}]", found.join(","))),
-                ])
+                let found: Vec<bool> = results.iter().map(|(r, _)| r.path().is_some()).collect();
+                json!({ "time_us": us, "wall_us": wall, "found": found })
             }
-            _ => json_obj(&[("error", json_str(&format!("unknown command: {line}")))]),
+            _ => json!({ "error": format!("unknown command: {line}") }),
         };
         writeln!(stdout, "{answer}")?;
         stdout.flush()?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn round_trip<
+        T: npyz::AutoSerialize + npyz::Deserialize + Copy + PartialEq + std::fmt::Debug,
+    >(
+        name: &str,
+        descr: &str,
+        data: &[T],
+    ) {
+        let path = std::env::temp_dir().join(format!(
+            "export_peer_inputs_{}_{name}.npy",
+            std::process::id()
+        ));
+        let shape = [2, 3, data.len() / 6];
+        write_npy(&path, &shape, data).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(bytes.starts_with(b"\x93NUMPY\x01\x00"), "{name}");
+        let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+        assert_eq!((10 + header_len) % 64, 0, "{name}: header alignment");
+        let header = std::str::from_utf8(&bytes[10..10 + header_len]).unwrap();
+        assert!(header.contains(&format!("'descr': '{descr}'")), "{header}");
+        assert!(header.contains("'fortran_order': False"), "{header}");
+        let (read_shape, read_data) = read_npy::<T>(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(read_shape, shape);
+        assert_eq!(read_data, data);
+    }
+
+    #[test]
+    fn npy_round_trips_each_dtype() {
+        let f: Vec<f64> = (0..12).map(|k| k as f64 * 0.1 - 0.5).collect();
+        round_trip("f64", "<f8", &f);
+        let f: Vec<f32> = f.iter().map(|&x| x as f32).collect();
+        round_trip("f32", "<f4", &f);
+        round_trip(
+            "u32",
+            "<u4",
+            &(0..12u32).map(|k| k * 1_000_003).collect::<Vec<_>>(),
+        );
+        round_trip("u8", "|u1", &(0..12u8).collect::<Vec<_>>());
+        // The bytes after the header are the little-endian values.
+        let path =
+            std::env::temp_dir().join(format!("export_peer_inputs_{}_le.npy", std::process::id()));
+        write_npy(&path, &[2], &[1u32, 0x0102_0304]).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(&bytes[bytes.len() - 8..], &[1, 0, 0, 0, 4, 3, 2, 1]);
+    }
+
+    #[test]
+    fn read_npy_rejects_a_wrong_dtype() {
+        let path = std::env::temp_dir().join(format!(
+            "export_peer_inputs_{}_dtype.npy",
+            std::process::id()
+        ));
+        write_npy(&path, &[3], &[1.0f64, 2.0, 3.0]).unwrap();
+        let err = read_npy::<u32>(&path).unwrap_err().to_string();
+        std::fs::remove_file(&path).unwrap();
+        assert!(err.contains("export_peer_inputs_"), "{err}");
+    }
+
+    #[test]
+    fn non_finite_floats_are_null() {
+        let v = json!({ "x": f64::NAN, "runs": [1.5, f64::INFINITY], "m": median(&[]) });
+        assert_eq!(
+            serde_json::to_string(&v).unwrap(),
+            r#"{"m":null,"runs":[1.5,null],"x":null}"#
+        );
+    }
 }

@@ -275,15 +275,10 @@ mod tests {
     #[test]
     fn standard_convention_ur5_against_hand_computed_pose() {
         let h = PI / 2.0;
-        let (d1, a2, a3, d4, d5, d6) = (0.089159, -0.425, -0.39225, 0.10915, 0.09465, 0.0823);
-        let rows = [
-            (h, 0.0, d1),
-            (0.0, a2, 0.0),
-            (0.0, a3, 0.0),
-            (h, 0.0, d4),
-            (-h, 0.0, d5),
-            (0.0, 0.0, d6),
-        ];
+        let rows = armplan_testkit::fixtures::UR5_DH;
+        let (d1, a2, a3, d4, d5, d6) = (
+            rows[0].2, rows[1].1, rows[2].1, rows[3].2, rows[4].2, rows[5].2,
+        );
         let joints = rows
             .iter()
             .map(|&(alpha, a, d)| Joint::new(alpha, a, d, -2.0 * PI, 2.0 * PI))

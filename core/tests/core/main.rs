@@ -1,6 +1,7 @@
 //! Integration tests of the planning core, one binary, modules by theme.
 
+mod delaunay;
 mod motion;
-mod oracle;
 mod planner;
+mod regression;
 mod roadmap;

@@ -1,10 +1,9 @@
 //! Queries on the paper scene: the paper's query on seeds 1..5, two seeded sets of random
 //! queries (uniform: independent uniformly drawn valid configurations, whatever their
 //! straight motion; hard: such pairs whose straight joint motion collides), invalid
-//! endpoints, null motions and deadlines. Every returned path is re-checked densely by the independent
-//! [`DenseChecker`].
+//! endpoints, null motions and deadlines. Every returned path is re-checked densely by the
+//! test kit's independent oracle (its own FK and distances, nothing of the core).
 
-use crate::oracle::DenseChecker;
 use crate::roadmap::paper;
 use armplan_core::math::Real;
 use armplan_core::planner::{Endpoint, EndpointError, Method, PlanOptions, PlanStatus, Prepared};
@@ -12,6 +11,7 @@ use armplan_core::robot::JointsError;
 use armplan_core::sampling;
 use armplan_core::scene::{self, PAPER_GOAL, PAPER_START};
 use armplan_core::termination::Termination;
+use armplan_testkit::{fixtures, oracle::Oracle};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::OnceLock;
@@ -20,21 +20,41 @@ use std::time::Instant;
 /// The dense re-check resolution (radians per joint between samples).
 const DENSE: Real = 1e-3;
 
-fn prepared(seed: u64) -> &'static Prepared {
+pub(crate) fn prepared(seed: u64) -> &'static Prepared {
     static CELLS: [OnceLock<Prepared>; 5] = [const { OnceLock::new() }; 5];
     CELLS[(seed - 1) as usize]
         .get_or_init(|| Prepared::build(paper(seed, 2000), &Termination::never()).unwrap())
 }
 
-fn dense(prep: &Prepared) -> DenseChecker {
-    DenseChecker::new(
-        prep.checker().robot(),
+/// The oracle of `prep`, which must be a paper scene (its wire form is the test kit's
+/// fixture; the margin is the scene's).
+fn dense(prep: &Prepared) -> Dense {
+    assert_eq!(
         prep.scene().obstacles(),
-        prep.checker().margin(),
-    )
+        [scene::paper_box()],
+        "a paper scene"
+    );
+    let mut oracle = Oracle::new(&fixtures::paper(2000))
+        .expect("the oracle reads the paper scene")
+        .with_step(DENSE);
+    oracle.margin = prep.checker().margin();
+    Dense(oracle)
 }
 
-fn waypoints(path: &armplan_core::planner::Path) -> Vec<Vec<Real>> {
+struct Dense(Oracle);
+
+impl Dense {
+    /// Whether the motion through `waypoints` passes the oracle's dense check (a failure
+    /// is printed with where it failed).
+    fn path_valid(&self, waypoints: &[Vec<Real>]) -> bool {
+        self.0
+            .verify_joints(waypoints)
+            .map_err(|e| eprintln!("oracle: {e}"))
+            .is_ok()
+    }
+}
+
+pub(crate) fn waypoints(path: &armplan_core::planner::Path) -> Vec<Vec<Real>> {
     (0..path.len()).map(|i| path.waypoint(i).to_vec()).collect()
 }
 
@@ -59,10 +79,7 @@ fn paper_query_is_found_on_seeds_1_to_5_and_passes_the_dense_check() {
             let w = waypoints(&path);
             assert_eq!(w[0], PAPER_START.to_vec());
             assert_eq!(w[w.len() - 1], PAPER_GOAL.to_vec());
-            assert!(
-                oracle.path_valid(&w, DENSE),
-                "seed {seed} optimize {optimize}"
-            );
+            assert!(oracle.path_valid(&w), "seed {seed} optimize {optimize}");
             if optimize {
                 assert!(path.max_joint_step <= 0.8 + 1e-12);
             }
@@ -78,7 +95,7 @@ fn paper_query_is_found_on_seeds_1_to_5_and_passes_the_dense_check() {
     }
 }
 
-fn random_valid(prep: &Prepared, rng: &mut ChaCha8Rng) -> Vec<Real> {
+pub(crate) fn random_valid(prep: &Prepared, rng: &mut ChaCha8Rng) -> Vec<Real> {
     sampling::random_valid(prep.checker(), rng, 1_000_000).expect("a valid configuration")
 }
 
@@ -142,7 +159,7 @@ fn run_set(prep: &Prepared, set: Set, n: usize, seed: u64) -> SetReport {
             assert_eq!(w[0], a);
             assert_eq!(w[w.len() - 1], b);
             assert!(
-                oracle.path_valid(&w, DENSE),
+                oracle.path_valid(&w),
                 "optimised path collides: {a:?} -> {b:?}"
             );
             r.post_us
@@ -150,7 +167,7 @@ fn run_set(prep: &Prepared, set: Set, n: usize, seed: u64) -> SetReport {
         }
         if let Some(p) = raw.path() {
             raw_found += 1;
-            assert!(oracle.path_valid(&waypoints(p), DENSE), "raw path collides");
+            assert!(oracle.path_valid(&waypoints(p)), "raw path collides");
         }
         if let (Some(p), Some(q)) = (raw.path(), opt.path()) {
             both += 1;
@@ -269,7 +286,7 @@ fn cartesian_goal_ends_exactly_at_the_chosen_ik_solution() {
     let last = path.positions[path.len() - 1];
     let err = ((last[0] - 0.0).powi(2) + (last[1] - 20.0).powi(2) + last[2].powi(2)).sqrt();
     assert!(err < 1e-9, "{last:?}");
-    assert!(dense(prep).path_valid(&waypoints(path), DENSE));
+    assert!(dense(prep).path_valid(&waypoints(path)));
 }
 
 #[test]
@@ -289,6 +306,12 @@ fn an_expired_deadline_gives_no_path_promptly() {
         }
     );
     assert!(out.stats.timed_out);
+    // Promptly, in work rather than in time (a timed assert would be noise on a shared
+    // machine): no roadmap pair and no local-planner iteration ran after the deadline;
+    // at most the direct motion was checked.
+    assert_eq!(out.stats.pairs_tried, 0, "{:?}", out.stats);
+    assert_eq!(out.stats.local_iterations, 0, "{:?}", out.stats);
+    assert!(out.stats.motion_checks <= 1, "{:?}", out.stats);
 }
 
 /// `plan_first` + `PlanRest::finish` (how the service splits a plan between its runtime
@@ -360,110 +383,4 @@ fn the_first_part_and_its_rest_answer_as_plan_does() {
         prep.plan_first(&hard.0, &hard.1, &PlanOptions::default(), &never, &spent),
         FirstPart::OverBudget
     ));
-}
-
-/// Issue 13.12: `start == goal` answers zero motion (it returned a 2.32 rad detour
-/// through a roadmap node with `optimize: false`), with and without optimisation.
-#[test]
-fn the_same_start_and_goal_answer_zero_motion() {
-    let prep = prepared(2);
-    let mut rng = ChaCha8Rng::seed_from_u64(21);
-    let mut queries = vec![PAPER_START.to_vec(), PAPER_GOAL.to_vec()];
-    queries.extend((0..8).map(|_| random_valid(prep, &mut rng)));
-    for q in queries {
-        for optimize in [false, true] {
-            let options = PlanOptions {
-                optimize,
-                ..Default::default()
-            };
-            let e = Endpoint::Joints(q.clone());
-            let out = prep.plan(&e, &e, &options, &Termination::never());
-            let path = out.path().expect("found");
-            assert!(path.len() <= 2, "{} waypoints", path.len());
-            assert!(waypoints(path).iter().all(|w| *w == q));
-            assert_eq!(path.joint_length, 0.0, "optimize {optimize}");
-            assert_eq!(path.cartesian_length, 0.0);
-            assert_eq!(out.method(), Some(Method::Direct));
-        }
-    }
-}
-
-/// Issue 13.12: a goal position equal to the start's own end point answers zero motion
-/// (it returned 1.34 rad of motion), also under the start's own approach angle and
-/// branch, and for a position start and goal that are the same point.
-#[test]
-fn a_goal_at_the_start_end_point_answers_zero_motion() {
-    use armplan_core::robot::ik::PiArm;
-    let prep = prepared(2);
-    let robot = prep.checker().robot();
-    let ik = PiArm::from_robot(robot).unwrap();
-    let q = PAPER_START.to_vec();
-    let p: [Real; 3] = robot.end_effector(&q).into();
-    let (phi, branch) = ik.classify(&q);
-    let start = Endpoint::Joints(q.clone());
-    let goals = [
-        Endpoint::position(p),
-        Endpoint::Position {
-            point: p,
-            phi: Some(phi),
-            elbow: Some(branch.elbow),
-            shoulder: Some(branch.shoulder),
-        },
-    ];
-    for optimize in [false, true] {
-        let options = PlanOptions {
-            optimize,
-            ..Default::default()
-        };
-        for goal in &goals {
-            for (s, g) in [(&start, goal), (goal, &start)] {
-                let out = prep.plan(s, g, &options, &Termination::never());
-                let path = out.path().expect("found");
-                assert!(path.len() <= 2);
-                assert!(waypoints(path).iter().all(|w| *w == q), "{goal:?}");
-                assert_eq!(path.joint_length, 0.0);
-            }
-        }
-        let e = Endpoint::position(p);
-        let out = prep.plan(&e, &e, &options, &Termination::never());
-        let path = out.path().expect("found");
-        assert!(path.len() <= 2);
-        assert_eq!(path.joint_length, 0.0);
-    }
-}
-
-/// Issue 13.11: a `no_path` names the last planner tried. With no roadmap candidates
-/// (`neighbours: 0`) and the local planner off, only the direct motion was tried (the
-/// service answered `method: local`, inferred from the time spent in that stage).
-#[test]
-fn no_path_names_the_last_planner_tried() {
-    let prep = prepared(2);
-    let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let (a, b) = loop {
-        let (a, b) = (random_valid(prep, &mut rng), random_valid(prep, &mut rng));
-        if !prep.checker().check_motion(&a, &b) {
-            break (a, b);
-        }
-    };
-    let (s, g) = (Endpoint::Joints(a), Endpoint::Joints(b));
-    let off = PlanOptions {
-        neighbours: 0,
-        local_planner: false,
-        ..Default::default()
-    };
-    let out = prep.plan(&s, &g, &off, &Termination::never());
-    assert_eq!(
-        out.status,
-        PlanStatus::NoPath {
-            tried: Method::Direct
-        }
-    );
-    // A local planner with no iterations to run tried nothing either.
-    let none = PlanOptions {
-        local_iterations: 0,
-        local_planner: true,
-        ..off
-    };
-    let out = prep.plan(&s, &g, &none, &Termination::never());
-    assert_eq!(out.method(), Some(Method::Direct));
 }

@@ -16,12 +16,12 @@ pub fn paper(seed: u64, samples: usize) -> Scene {
     })
 }
 
-fn build(scene: &Scene) -> roadmap::Roadmap {
+pub(crate) fn build(scene: &Scene) -> roadmap::Roadmap {
     let checker = scene.checker().unwrap();
     roadmap::build(&checker, scene.params(), &Termination::never()).unwrap()
 }
 
-fn bytes(scene: &Scene, r: &roadmap::Roadmap) -> Vec<u8> {
+pub(crate) fn bytes(scene: &Scene, r: &roadmap::Roadmap) -> Vec<u8> {
     let mut out = Vec::new();
     storage::write(r, &scene.hash().0, &mut out).unwrap();
     out
@@ -46,16 +46,7 @@ fn paper_scene_is_one_component_for_seeds_1_2_3() {
 }
 
 fn ur5_like() -> Robot {
-    let h = PI / 2.0;
-    let rows = [
-        (h, 0.0, 0.089159),
-        (0.0, -0.425, 0.0),
-        (0.0, -0.39225, 0.0),
-        (h, 0.0, 0.10915),
-        (-h, 0.0, 0.09465),
-        (0.0, 0.0, 0.0823),
-    ];
-    let joints = rows
+    let joints = armplan_testkit::fixtures::UR5_DH
         .iter()
         .map(|&(alpha, a, d)| Joint::new(alpha, a, d, -PI, PI))
         .collect();
@@ -202,67 +193,12 @@ fn storage_round_trips_bit_exactly_and_rejects_damage() {
 }
 
 /// Recomputes both checksums so that a mutation reaches the structural validation.
-fn reseal(bytes: &mut [u8]) {
+pub(crate) fn reseal(bytes: &mut [u8]) {
     use xxhash_rust::xxh3::xxh3_64;
     let payload = xxh3_64(&bytes[96..]);
     bytes[80..88].copy_from_slice(&payload.to_le_bytes());
     let header = xxh3_64(&bytes[..88]);
     bytes[88..96].copy_from_slice(&header.to_le_bytes());
-}
-
-/// Issue 13.7: a roadmap stored under another collision model is not trusted (its edges
-/// were certified by another checker), even with sound checksums.
-#[test]
-fn a_roadmap_of_another_collision_model_is_rejected() {
-    let scene = paper(6, 60);
-    let mut b = bytes(&scene, &build(&scene));
-    let other = armplan_core::collision::MODEL_VERSION + 1;
-    b[64..68].copy_from_slice(&other.to_le_bytes());
-    reseal(&mut b);
-    assert!(matches!(
-        storage::read(&mut b.as_slice(), Some(&scene.hash().0)),
-        Err(storage::StorageError::CollisionModel { found }) if found == other
-    ));
-}
-
-/// Issue 13.6: the writer stores `u16` next hops for up to 65,535 nodes
-/// (`NextHop::entry_bytes`); the reader expected them only below 65,535, so a
-/// 65,535-node roadmap was written and then refused as corrupt. A header declaring
-/// 65,535 nodes with 2-byte hops now passes the width check and stops only at the missing
-/// payload.
-#[test]
-fn the_reader_expects_the_next_hop_width_the_writer_picks() {
-    use armplan_core::all_pairs::NextHop;
-    use xxhash_rust::xxh3::xxh3_64;
-    let nodes = NextHop::U16_MAX_NODES;
-    assert_eq!(NextHop::entry_bytes(nodes), 2);
-    assert_eq!(NextHop::entry_bytes(nodes + 1), 4);
-    let scene = paper(6, 60);
-    let mut b = bytes(&scene, &build(&scene));
-    b.truncate(96);
-    let (dof, points, edges) = (5usize, 1usize, 0usize);
-    for (o, v) in [(44, dof), (48, points), (52, nodes), (56, edges), (60, 2)] {
-        b[o..o + 4].copy_from_slice(&(v as u32).to_le_bytes());
-    }
-    let pad8 = |l: usize| (8 - l % 8) % 8;
-    let n2 = nodes * nodes;
-    let len = 18 * 8
-        + points * 24
-        + nodes * 4
-        + nodes * dof * 8
-        + edges * 12
-        + nodes
-        + pad8(nodes)
-        + n2 * 4
-        + n2 * 2
-        + pad8(n2 * 2);
-    b[72..80].copy_from_slice(&(len as u64).to_le_bytes());
-    let header = xxh3_64(&b[..88]);
-    b[88..96].copy_from_slice(&header.to_le_bytes());
-    let Err(got) = storage::read(&mut b.as_slice(), None) else {
-        panic!("a header without its payload was accepted");
-    };
-    assert!(matches!(got, storage::StorageError::Truncated), "{got}");
 }
 
 /// Mutated and resealed files (so checksums pass and the structural checks must catch the

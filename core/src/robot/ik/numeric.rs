@@ -195,16 +195,7 @@ mod tests {
     use std::f64::consts::PI;
 
     fn ur5() -> Robot {
-        let h = PI / 2.0;
-        let rows = [
-            (h, 0.0, 0.089159),
-            (0.0, -0.425, 0.0),
-            (0.0, -0.39225, 0.0),
-            (h, 0.0, 0.10915),
-            (-h, 0.0, 0.09465),
-            (0.0, 0.0, 0.0823),
-        ];
-        let joints = rows
+        let joints = armplan_testkit::fixtures::UR5_DH
             .iter()
             .map(|&(alpha, a, d)| Joint::new(alpha, a, d, -2.0 * PI, 2.0 * PI))
             .collect();

@@ -1,4 +1,4 @@
-//! Integration tests of `armplan_core::delaunay`: random clouds, degenerate inputs, errors.
+//! `armplan_core::delaunay`: random clouds, degenerate inputs, errors.
 
 use armplan_core::delaunay::{DelaunayError, MAX_COORD, Tetrahedralization};
 use proptest::prelude::*;
