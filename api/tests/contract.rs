@@ -188,11 +188,7 @@ mod examples {
 
     #[test]
     fn get_answers_carry_the_scene_definition_and_post_answers_do_not() {
-        for name in [
-            "response-scene-building.json",
-            "response-scene-ready.json",
-            "response-scene-failed.json",
-        ] {
+        for name in ["response-scene-building.json", "response-scene-ready.json"] {
             let status: SceneStatus = round_trip(name);
             assert_eq!(status.scene, None, "{name} is a POST answer");
         }

@@ -8,6 +8,16 @@ use serde_json::json;
 
 use crate::common::*;
 
+/// Builds `scene` (the paper query, inline) in a service over `dir`, waits for its store
+/// write and drops the service: the scene's id, its files in `dir`.
+async fn built_and_stored(dir: &std::path::Path, scene: &serde_json::Value) -> String {
+    let (app, state) = service(config(Some(dir)));
+    let r = plan_paper_query(&app, scene).await;
+    assert_eq!(r.body["cache"], "built");
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
+    r.body["scene_id"].as_str().unwrap().to_owned()
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn concurrent_first_requests_share_one_build() {
     let (app, state) = service(config(None));
@@ -121,13 +131,7 @@ async fn the_least_recently_used_scene_is_evicted_under_a_small_budget() {
 async fn a_restart_serves_known_scenes_from_the_store() {
     let dir = tempfile::tempdir().unwrap();
     let scene = paper(SMALL);
-    let id = {
-        let (app, state) = service(config(Some(dir.path())));
-        let r = plan_paper_query(&app, &scene).await;
-        assert_eq!(r.body["cache"], "built");
-        assert!(state.scenes().flush(Duration::from_secs(30)).await);
-        r.body["scene_id"].as_str().unwrap().to_owned()
-    };
+    let id = built_and_stored(dir.path(), &scene).await;
     // A new service over the same directory.
     let (app, state) = service(config(Some(dir.path())));
     let status = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
@@ -301,13 +305,7 @@ async fn a_plan_by_id_on_a_failed_scene_answers_the_failure() {
 async fn a_roadmap_left_without_its_scene_file_is_a_miss_and_rebuilt() {
     let dir = tempfile::tempdir().unwrap();
     let scene = paper(SMALL);
-    let id = {
-        let (app, state) = service(config(Some(dir.path())));
-        let r = plan_paper_query(&app, &scene).await;
-        assert_eq!(r.body["cache"], "built");
-        assert!(state.scenes().flush(Duration::from_secs(30)).await);
-        r.body["scene_id"].as_str().unwrap().to_owned()
-    };
+    let id = built_and_stored(dir.path(), &scene).await;
     let scene_file = dir.path().join(format!("{id}.scene.json"));
     std::fs::remove_file(&scene_file).unwrap();
     assert!(dir.path().join(format!("{id}.roadmap")).exists());

@@ -656,3 +656,46 @@ async fn a_panic_inside_a_build_is_contained_in_a_real_process() {
         "the process survived and stops cleanly"
     );
 }
+
+/// Issue 13.4 against the real binary: a `kill -9` between the store's two renames (or a
+/// failed scene-file write) leaves a `.roadmap` without its `.scene.json`; every inline
+/// plan of that scene answered `404` ("deleted while it was being prepared") for ever. A
+/// store entry is whole or a miss: after a restart the scene is rebuilt (`built`), its
+/// entry completed, and the next restart loads it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_roadmap_left_alone_by_a_crash_is_rebuilt_by_the_real_binary() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let log = dir.path().join("server.log");
+    let scene = paper(SMALL);
+    let body = plan_body(&scene, &paper_start(), &paper_goal());
+    let server = Server::start(&data, &log, &[]);
+    let id = stored_id(&server, &scene).await;
+    wait_ready(&server, &id).await;
+    while !files(&data).contains(&format!("{id}.scene.json")) {
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    server.kill();
+    std::fs::remove_file(data.join(format!("{id}.scene.json"))).unwrap();
+    assert!(files(&data).contains(&format!("{id}.roadmap")));
+    let server = Server::start(&data, &log, &[]);
+    let (status, answer) = server.call("POST", "/v1/plan", Some(&body)).await;
+    assert_eq!(
+        (status, answer["cache"].as_str()),
+        (200, Some("built")),
+        "{answer}"
+    );
+    check_path(&scene, &answer["path"]);
+    while !files(&data).contains(&format!("{id}.scene.json")) {
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    assert!(server.stop().success());
+    let server = Server::start(&data, &log, &[]);
+    let (status, answer) = server.call("POST", "/v1/plan", Some(&body)).await;
+    assert_eq!(
+        (status, answer["cache"].as_str()),
+        (200, Some("loaded")),
+        "{answer}"
+    );
+    assert!(server.stop().success());
+}
