@@ -56,19 +56,19 @@ impl DataDirLock {
     pub fn acquire(dir: &Path) -> Result<Option<Self>, LockError> {
         let _ = std::fs::create_dir_all(dir);
         let lock = dir.join(LOCK_FILE);
-        let file = match OpenOptions::new()
+        // Created if missing, then held through a read-only descriptor: flock does not
+        // need write access, and a descriptor open for writing would make the file system
+        // busy (a tmpfs or volume could not be remounted read-only under the server).
+        let _ = OpenOptions::new()
             .create(true)
             .truncate(false)
             .write(true)
-            .open(&lock)
-        {
+            .open(&lock);
+        let file = match File::open(&lock) {
             Ok(f) => f,
-            // Read-only directory: lock an existing lock file read-only (flock does not
-            // need write access), or go without.
-            Err(_) => match File::open(&lock) {
-                Ok(f) => f,
-                Err(_) => return Ok(None),
-            },
+            // A read-only directory without a lock file: nothing to protect (a read-only
+            // store writes and deletes nothing), and nothing to lock.
+            Err(_) => return Ok(None),
         };
         match file.try_lock() {
             Ok(()) => Ok(Some(Self { _file: file })),
@@ -95,5 +95,23 @@ mod tests {
         assert!(err.to_string().contains("another armplan process"), "{err}");
         drop(first);
         assert!(DataDirLock::acquire(&data).unwrap().is_some());
+    }
+
+    /// The lock is held through a read-only descriptor: one open for writing keeps its
+    /// file system busy, and a remount read-only under the server (the EROFS fault test)
+    /// failed with `EBUSY`.
+    #[test]
+    fn the_lock_holds_no_descriptor_open_for_writing() {
+        let dir = tempfile::tempdir().unwrap();
+        let held = DataDirLock::acquire(dir.path()).unwrap().expect("locked");
+        use std::os::fd::AsRawFd;
+        let fd = held._file.as_raw_fd();
+        let flags = std::fs::read_to_string(format!("/proc/self/fdinfo/{fd}")).unwrap();
+        let flags = flags
+            .lines()
+            .find_map(|l| l.strip_prefix("flags:"))
+            .map(|v| u32::from_str_radix(v.trim(), 8).unwrap())
+            .unwrap();
+        assert_eq!(flags & 0o3, 0, "O_RDONLY, not {flags:o}");
     }
 }
