@@ -21,9 +21,11 @@
 #     test kit's independent oracle, GET after every DELETE, memory and latency bounds,
 #     floors on the paths verified and on the share of plans found).
 #
-# Needs: the Rust toolchain, python3 with venv, curl; network access to crates.io, PyPI and
-# Debian's packages only (wrk, installed by the smoke run when missing). Python tools go
-# into a virtualenv under target/ (not the system).
+# Needs: the Rust toolchain, python3 with venv, curl, Node.js with npm; network access to
+# crates.io, PyPI, Debian's packages (wrk, and chromium when /usr/bin/chromium is missing,
+# installed when needed) and the npm registry (`npm ci` of the viewer's e2e test in web/).
+# Python tools go into a virtualenv under target/ (not the system). About 40 minutes on a
+# 2-core machine from a clean clone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

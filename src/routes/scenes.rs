@@ -89,6 +89,9 @@ pub(super) async fn delete(
 const DEFAULT_LIST_LIMIT: usize = 100;
 /// Largest `limit` of a scene listing.
 const MAX_LIST_LIMIT: usize = 1000;
+/// Longest `after` of a scene listing, in characters (`openapi.yaml`'s `maxLength`; a
+/// scene id has 32).
+const MAX_LIST_AFTER: usize = 64;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -113,6 +116,13 @@ pub(super) async fn list(
         ));
     }
     convert::within("limit", limit, MAX_LIST_LIMIT, "scenes")?;
+    if q.after.as_ref().is_some_and(|a| a.chars().count() > MAX_LIST_AFTER) {
+        return Err(Error::field(
+            ProblemCode::InvalidParams,
+            "after",
+            format!("after is a scene id, at most {MAX_LIST_AFTER} characters"),
+        ));
+    }
     let scenes = state.scenes().clone();
     // Reads the store's index and sorts every known scene: off the runtime.
     let (page, more) = state

@@ -402,6 +402,8 @@ async fn the_scene_list_pages_through_memory_and_the_store() {
         ("limit=0", "invalid_params"),
         ("limit=1001", "limit_exceeded"),
         ("colour=red", "invalid_request"),
+        // openapi.yaml: maxLength 64 (schemathesis found a 65-character one accepted).
+        (&format!("after={}", "0".repeat(65)), "invalid_params"),
     ] {
         let r = call(&app, "GET", &format!("/v1/scenes?{query}"), None).await;
         assert_eq!(

@@ -1,4 +1,4 @@
-//! Unit tests that need the module's internals; the broad suite is `core/tests/delaunay.rs`.
+//! Unit tests that need the module's internals; the broad suite is `core/tests/core/delaunay.rs`.
 
 use super::*;
 
