@@ -116,7 +116,10 @@ pub(super) async fn list(
         ));
     }
     convert::within("limit", limit, MAX_LIST_LIMIT, "scenes")?;
-    if q.after.as_ref().is_some_and(|a| a.chars().count() > MAX_LIST_AFTER) {
+    if q.after
+        .as_ref()
+        .is_some_and(|a| a.chars().count() > MAX_LIST_AFTER)
+    {
         return Err(Error::field(
             ProblemCode::InvalidParams,
             "after",
