@@ -1,5 +1,5 @@
-//! Every error status of DESIGN 4, each with its stable code and field, as
-//! `application/problem+json`.
+//! Every error status of the API (README.md, "Errors"; `openapi.yaml`), each with its
+//! stable code and field, as `application/problem+json`.
 
 use std::time::Duration;
 

@@ -2,18 +2,18 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
-        "assets/index-BvFeFEo_.js",
-        "\"ba26074a18c7d980069ebc021eb4ab73\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-BvFeFEo_.js")),
-    ),
-    (
         "assets/index-COyN0fGY.css",
         "\"00adb86bb45d1420ff9c22ea31885303\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-COyN0fGY.css")),
     ),
     (
+        "assets/index-DfxxaufM.js",
+        "\"fd277330cf752b735fe58f937c50ab1e\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-DfxxaufM.js")),
+    ),
+    (
         "index.html",
-        "\"a9153f200bb16cc3f25d7241afa7a1eb\"",
+        "\"53b194cf534597fcc8016052ac9005c7\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]

@@ -563,7 +563,11 @@ function showPlan(res, roundTripMs) {
       ['max joint step (rad)', fmt(res.path.max_joint_step)],
     );
   }
-  rows.push(...['total', 'connect', 'table', 'local', 'optimize', 'refine', 'shortcut', 'verify', 'other'].map((k) => [`${k} (µs)`, t[k] ?? '']));
+  // The total, then every stage that took time (the stages sum to the total; a stage of
+  // 0 us adds nothing, and leaving it out keeps the result above the fold).
+  rows.push(['total (µs)', t.total ?? '']);
+  rows.push(...['connect', 'table', 'local', 'optimize', 'refine', 'shortcut', 'verify', 'other']
+    .filter((k) => t[k]).map((k) => [`${k} (µs)`, t[k]]));
   rows.push(['round trip (ms)', roundTripMs.toFixed(1)]);
   if (res.detail) rows.push(['detail', res.detail]);
   kvTable($('plan-result'), rows);
