@@ -2,7 +2,9 @@
 //!
 //! A [`Robot`] is validated on construction ([`Robot::new`]) and immutable afterwards, so
 //! every other module may assume finite parameters, `min <= max` limits and a sane size.
-//! Kinematics live in [`fk`] (forward) and [`ik`] (inverse).
+//! Kinematics live in [`fk`] (forward) and [`ik`] (inverse). Robots given as URDF
+//! documents are read by [`urdf`] (a tree model, the chain selected from it and its FK;
+//! not yet a planning robot).
 //!
 //! # Collision geometry
 //! The arm is a chain of capsules: segment `i` (for `i` in `0..dof`) joins the origin of
@@ -12,6 +14,7 @@
 
 pub mod fk;
 pub mod ik;
+pub mod urdf;
 
 use crate::math::{MAX_DOF, Real, Short};
 use std::f64::consts::PI;

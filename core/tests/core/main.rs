@@ -5,3 +5,4 @@ mod motion;
 mod planner;
 mod regression;
 mod roadmap;
+mod urdf;
