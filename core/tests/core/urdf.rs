@@ -454,11 +454,26 @@ fn the_template_is_valid() {
 
 #[test]
 fn refused_documents() {
-    let e = err("<robot name='x'><link name='a'>");
-    assert!(matches!(e, UrdfError::Xml { line: 1, .. }), "{e:?}");
+    let e = err("<robot name='x'>\n  <link name='a'>");
+    assert!(
+        matches!(
+            e,
+            UrdfError::Xml {
+                line: 2,
+                column: 18,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     let e = err("<robot>\n<link name='a'/>\n</robt>");
     assert!(matches!(e, UrdfError::Xml { line: 3, .. }), "{e:?}");
-    assert!(e.to_string().contains("line 3"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("not well-formed XML at line 3, column "),
+        "{e}"
+    );
+    eprintln!("{e}");
     assert!(matches!(err("not xml at all"), UrdfError::Xml { .. }));
     assert!(matches!(err(""), UrdfError::Xml { .. }));
     assert_eq!(
@@ -879,4 +894,19 @@ proptest! {
             }
         }
     }
+}
+
+/// Deeply nested elements within the byte limit: refused or parsed, without exhausting
+/// the stack (roxmltree's tree is an arena; the model walks it iteratively).
+#[test]
+fn deep_nesting_does_not_overflow_the_stack() {
+    let depth = 400_000;
+    let doc = format!(
+        "<robot name=\"r\"><link name=\"a\">{}{}</link></robot>",
+        "<x>".repeat(depth),
+        "</x>".repeat(depth)
+    );
+    assert!(doc.len() < UrdfLimits::default().max_bytes);
+    let r = UrdfModel::parse(&doc);
+    assert!(matches!(&r, Ok(m) if m.links().len() == 1), "{r:?}");
 }

@@ -26,14 +26,34 @@ pub(super) fn document<'a>(text: &'a str, limits: &UrdfLimits) -> Result<Documen
     Document::parse_with_options(text, options).map_err(|e| match e {
         roxmltree::Error::DtdDetected => UrdfError::Dtd,
         e => {
-            let pos = e.pos();
+            let (line, column) = match e {
+                // roxmltree reports 1:1 for a document cut short: name its end instead.
+                roxmltree::Error::UnexpectedEndOfStream
+                | roxmltree::Error::UnclosedRootNode
+                | roxmltree::Error::NoRootNode => end_position(text),
+                _ => (e.pos().row, e.pos().col),
+            };
+            let message = e.to_string();
+            // The message ends with the position we report apart.
+            let message = message
+                .strip_suffix(&format!(" at {}", e.pos()))
+                .unwrap_or(&message)
+                .to_string();
             UrdfError::Xml {
-                message: e.to_string(),
-                line: pos.row,
-                column: pos.col,
+                message,
+                line,
+                column,
             }
         }
     })
+}
+
+/// The 1-based line and column just past the end of `text`.
+fn end_position(text: &str) -> (u32, u32) {
+    let line = text.bytes().filter(|&b| b == b'\n').count() + 1;
+    let column = text.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    let clamp = |v: usize| u32::try_from(v).unwrap_or(u32::MAX);
+    (clamp(line), clamp(column))
 }
 
 /// The root element, which must be `<robot>`.
