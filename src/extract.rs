@@ -448,7 +448,17 @@ mod strict {
             self.inner.visit_newtype_struct(Strict(d))
         }
 
+        /// An internally tagged enum (an obstacle: `{"type": "box", ...}`) is an object:
+        /// serde also takes a sequence with the tag first (`["box", ...]`), refused here.
+        /// Only values read through `deserialize_any` (what such an enum asks for) pay the
+        /// check of the visitor's description.
         fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<V::Value, A::Error> {
+            if self.floats == Floats::Any && describes_tagged_enum(&self.inner) {
+                return Err(serde::de::Error::invalid_type(
+                    serde::de::Unexpected::Seq,
+                    &self.inner,
+                ));
+            }
             self.inner.visit_seq(Access(seq))
         }
 
@@ -459,6 +469,20 @@ mod strict {
         fn visit_enum<A: EnumAccess<'de>>(self, data: A) -> Result<V::Value, A::Error> {
             self.inner.visit_enum(Access(data))
         }
+    }
+
+    /// Whether `visitor` expects an internally tagged enum (serde's derive describes
+    /// its visitor so: "internally tagged enum Obstacle").
+    fn describes_tagged_enum<'de, V: Visitor<'de>>(visitor: &V) -> bool {
+        struct Expecting<'a, V>(&'a V);
+        impl<'de, V: Visitor<'de>> fmt::Display for Expecting<'_, V> {
+            fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                self.0.expecting(f)
+            }
+        }
+        Expecting(visitor)
+            .to_string()
+            .starts_with("internally tagged enum")
     }
 
     /// A seed whose deserializer is wrapped in [`Strict`].

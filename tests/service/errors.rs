@@ -456,6 +456,24 @@ async fn an_object_is_never_read_from_an_array() {
     .await;
     is_problem(&r, 422, "invalid_request");
     assert_eq!(r.field(), "roadmap");
+    // An obstacle (an internally tagged enum) too: serde alone took `["box", ...]` as a
+    // box, the tag first.
+    let r = send(
+        &app,
+        raw_post(
+            "/v1/scenes",
+            "application/json",
+            r#"{"robot": "pi-5dof", "obstacles": [["box", [1, 2, 3], [1, 1, 1]]]}"#,
+        ),
+    )
+    .await;
+    is_problem(&r, 422, "invalid_request");
+    assert_eq!(r.field(), "obstacles[0]");
+    assert!(
+        r.body["detail"].as_str().unwrap().contains("sequence"),
+        "{:?}",
+        r.body
+    );
 }
 
 #[tokio::test]
