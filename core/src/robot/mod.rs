@@ -428,26 +428,7 @@ impl Robot {
     /// # Errors
     /// [`JointsError`] naming the first offending entry.
     pub fn check_joints(&self, q: &[Real]) -> Result<(), JointsError> {
-        if q.len() != self.dof() {
-            return Err(JointsError::WrongLength {
-                expected: self.dof(),
-                got: q.len(),
-            });
-        }
-        for (index, (&value, j)) in q.iter().zip(&self.joints).enumerate() {
-            if !value.is_finite() {
-                return Err(JointsError::NotFinite { index });
-            }
-            if value < j.min - LIMIT_TOLERANCE || value > j.max + LIMIT_TOLERANCE {
-                return Err(JointsError::OutOfLimits {
-                    index,
-                    value,
-                    min: j.min,
-                    max: j.max,
-                });
-            }
-        }
-        Ok(())
+        check_within(q, self.joints.iter().map(|j| (j.min, j.max)))
     }
 
     /// Whether `q` lies within the limits (length assumed right).
@@ -536,6 +517,37 @@ impl Robot {
 pub const PI_5DOF: &str = "pi-5dof";
 /// `(L1, L2, L3, L4)` of the paper's arm, in cm.
 pub const PI_5DOF_LENGTHS: (Real, Real, Real, Real) = (10.3, 10.3, 12.7, 11.5);
+
+/// Checks a joint vector against per-joint `(min, max)` limits: its length, finiteness
+/// and bounds (with [`LIMIT_TOLERANCE`]). Shared by every chain type. O(dof).
+///
+/// # Errors
+/// [`JointsError`] naming the first offending entry.
+pub(crate) fn check_within(
+    q: &[Real],
+    limits: impl ExactSizeIterator<Item = (Real, Real)>,
+) -> Result<(), JointsError> {
+    if q.len() != limits.len() {
+        return Err(JointsError::WrongLength {
+            expected: limits.len(),
+            got: q.len(),
+        });
+    }
+    for (index, (&value, (min, max))) in q.iter().zip(limits).enumerate() {
+        if !value.is_finite() {
+            return Err(JointsError::NotFinite { index });
+        }
+        if value < min - LIMIT_TOLERANCE || value > max + LIMIT_TOLERANCE {
+            return Err(JointsError::OutOfLimits {
+                index,
+                value,
+                min,
+                max,
+            });
+        }
+    }
+    Ok(())
+}
 
 #[cfg(test)]
 mod tests {

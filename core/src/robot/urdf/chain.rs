@@ -3,7 +3,7 @@
 
 use super::{Collision, JointType, UrdfError, UrdfModel};
 use crate::math::{Isometry3, MAX_DOF, Real, UnitQuaternion, Vector3};
-use crate::robot::{JointsError, LIMIT_TOLERANCE};
+use crate::robot::JointsError;
 use nalgebra::{Translation3, Unit};
 
 /// A movable joint of the chain.
@@ -331,32 +331,13 @@ impl UrdfRobot {
         &self.excluded
     }
 
-    /// Checks a joint vector: length, finiteness and bounds (with [`LIMIT_TOLERANCE`]),
-    /// like [`crate::robot::Robot::check_joints`].
+    /// Checks a joint vector: length, finiteness and bounds (with
+    /// [`crate::robot::LIMIT_TOLERANCE`]), like [`crate::robot::Robot::check_joints`].
     ///
     /// # Errors
     /// [`JointsError`] naming the first offending entry.
     pub fn check_joints(&self, q: &[Real]) -> Result<(), JointsError> {
-        if q.len() != self.dof() {
-            return Err(JointsError::WrongLength {
-                expected: self.dof(),
-                got: q.len(),
-            });
-        }
-        for (index, (&value, j)) in q.iter().zip(&self.joints).enumerate() {
-            if !value.is_finite() {
-                return Err(JointsError::NotFinite { index });
-            }
-            if value < j.lower - LIMIT_TOLERANCE || value > j.upper + LIMIT_TOLERANCE {
-                return Err(JointsError::OutOfLimits {
-                    index,
-                    value,
-                    min: j.lower,
-                    max: j.upper,
-                });
-            }
-        }
-        Ok(())
+        crate::robot::check_within(q, self.joints.iter().map(|j| (j.lower, j.upper)))
     }
 
     /// The transform of link `i` in its parent's frame at joint vector `q` (checked).
