@@ -114,6 +114,9 @@ pub struct HttpLimits {
     /// From the end of the headers to the last byte of a JSON body; past it the answer
     /// is `408 request_timeout` and the connection is closed.
     pub body_read: Duration,
+    /// How long a write of an answer may make no progress (a client that does not read
+    /// what it asked for); past it the connection is closed.
+    pub write_stall: Duration,
     /// Open connections at most; one accepted past it is answered `503 overloaded` and
     /// closed at once.
     pub max_connections: usize,
@@ -125,6 +128,7 @@ impl Default for HttpLimits {
             header_read: Duration::from_secs(10),
             keep_alive: Duration::from_secs(60),
             body_read: Duration::from_secs(30),
+            write_stall: Duration::from_secs(30),
             max_connections: 1024,
         }
     }
@@ -263,6 +267,10 @@ pub struct ServeArgs {
     /// `408 request_timeout`.
     #[arg(long, env = "ARMPLAN_BODY_TIMEOUT_MS", default_value_t = millis(HttpLimits::default().body_read))]
     pub body_timeout_ms: u64,
+    /// Longest time a write of an answer may make no progress (milliseconds): a client
+    /// that stops reading its answers is disconnected after it.
+    #[arg(long, env = "ARMPLAN_WRITE_TIMEOUT_MS", default_value_t = millis(HttpLimits::default().write_stall))]
+    pub write_timeout_ms: u64,
     /// Most open connections; past it a new one is answered `503 overloaded` and closed.
     /// Keep it under the process's open-file limit (`ulimit -n`), which also covers the
     /// store's files.
@@ -303,6 +311,7 @@ impl ServeArgs {
                 header_read: Duration::from_millis(self.header_timeout_ms.max(1)),
                 keep_alive: Duration::from_millis(self.keep_alive_ms.max(1)),
                 body_read: Duration::from_millis(self.body_timeout_ms.max(1)),
+                write_stall: Duration::from_millis(self.write_timeout_ms.max(1)),
                 max_connections: self.max_connections.clamp(1, u32::MAX as usize),
             },
         }

@@ -13,6 +13,10 @@
 //!   deadline here; the body's read deadline (`body_read`) is the JSON extractor's
 //!   ([`crate::extract`]), and handlers bound their own work.
 //!
+//! In any phase, a write that makes no progress for `write_stall` (the client stopped
+//! reading its answers, and the socket's buffers are full) closes the connection, so a
+//! client that never reads cannot hold a connection for ever.
+//!
 //! A connection accepted while `max_connections` are open gets a fixed `503 overloaded`
 //! problem and is closed, so a flood of idle sockets can neither exhaust the process's
 //! descriptors nor starve the connections already open. An accept error other than a
@@ -294,6 +298,9 @@ enum Phase {
 /// deadline.
 struct Watch {
     phase: Mutex<Phase>,
+    /// Since when a write of the answer has made no progress (the client's receive
+    /// window is full), if it has not.
+    stalled: Mutex<Option<Instant>>,
     changed: Notify,
 }
 
@@ -301,6 +308,7 @@ impl Watch {
     fn new() -> Self {
         Self {
             phase: Mutex::new(Phase::Idle(Instant::now())),
+            stalled: Mutex::new(None),
             changed: Notify::new(),
         }
     }
@@ -326,8 +334,27 @@ impl Watch {
         }
     }
 
-    /// The current deadline and what it is for (`None` while busy).
+    /// A write made progress (`true`) or could not (`false`: the stall starts, if it had
+    /// not).
+    fn wrote(&self, progressed: bool) {
+        let mut stalled = self.stalled.lock().unwrap_or_else(|e| e.into_inner());
+        match (progressed, stalled.is_some()) {
+            (true, true) => *stalled = None,
+            (false, false) => {
+                *stalled = Some(Instant::now());
+                drop(stalled);
+                self.changed.notify_one();
+            }
+            _ => {}
+        }
+    }
+
+    /// The current deadline and what it is for: a stalled write's, else the phase's
+    /// (none while busy: a request may take its time, only its writes may not stall).
     fn deadline(&self, limits: &HttpLimits) -> Option<(Instant, &'static str)> {
+        if let Some(since) = *self.stalled.lock().unwrap_or_else(|e| e.into_inner()) {
+            return Some((since + limits.write_stall, "write stall timeout"));
+        }
         match *self.phase.lock().unwrap_or_else(|e| e.into_inner()) {
             Phase::Idle(since) => Some((since + limits.keep_alive, "keep-alive idle timeout")),
             Phase::Head(since) => Some((since + limits.header_read, "header read timeout")),
@@ -374,7 +401,7 @@ impl Drop for Busy {
     }
 }
 
-/// The TCP stream, telling its [`Watch`] when bytes arrive.
+/// The TCP stream, telling its [`Watch`] when bytes arrive and when writes stall.
 struct Tracked {
     stream: TcpStream,
     watch: Arc<Watch>,
@@ -401,7 +428,9 @@ impl AsyncWrite for Tracked {
         cx: &mut Context<'_>,
         buf: &[u8],
     ) -> Poll<io::Result<usize>> {
-        Pin::new(&mut self.stream).poll_write(cx, buf)
+        let result = Pin::new(&mut self.stream).poll_write(cx, buf);
+        self.watch.wrote(result.is_ready());
+        result
     }
 
     fn poll_write_vectored(
@@ -409,7 +438,9 @@ impl AsyncWrite for Tracked {
         cx: &mut Context<'_>,
         bufs: &[io::IoSlice<'_>],
     ) -> Poll<io::Result<usize>> {
-        Pin::new(&mut self.stream).poll_write_vectored(cx, bufs)
+        let result = Pin::new(&mut self.stream).poll_write_vectored(cx, bufs);
+        self.watch.wrote(result.is_ready());
+        result
     }
 
     fn is_write_vectored(&self) -> bool {
@@ -428,6 +459,26 @@ impl AsyncWrite for Tracked {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stalled_write_has_its_deadline_in_any_phase() {
+        let limits = HttpLimits {
+            write_stall: Duration::from_millis(70),
+            ..HttpLimits::default()
+        };
+        let watch = Arc::new(Watch::new());
+        let _busy = Busy::begin(&watch);
+        assert!(watch.deadline(&limits).is_none(), "busy: no deadline");
+        watch.wrote(false);
+        let (at, why) = watch.deadline(&limits).unwrap();
+        assert_eq!(why, "write stall timeout");
+        assert!(at <= Instant::now() + Duration::from_millis(70));
+        // Still stalled: the deadline does not move.
+        watch.wrote(false);
+        assert_eq!(watch.deadline(&limits).unwrap().0, at);
+        watch.wrote(true);
+        assert!(watch.deadline(&limits).is_none(), "progress ends the stall");
+    }
 
     #[tokio::test]
     async fn phases_have_their_deadlines() {

@@ -757,3 +757,49 @@ async fn connections_over_the_cap_get_503_and_the_others_are_served() {
     tokio::time::sleep(Duration::from_millis(100)).await;
     assert_eq!(http(addr, "GET", "/healthz", None).await.0, 200);
 }
+
+/// Issue 13 follow-up: a client that asks and never reads held its connection for ever
+/// (the write blocks, the connection is busy, no deadline applied). A write that makes
+/// no progress for `write_stall` now closes the connection.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_never_reads_is_disconnected_after_the_write_stall_timeout() {
+    let addr = serve(Config {
+        http: HttpLimits {
+            write_stall: Duration::from_millis(500),
+            ..HttpLimits::default()
+        },
+        ..config(None)
+    })
+    .await;
+    // The viewer's script: the largest answer the service has without a build.
+    let (_, page) = http(addr, "GET", "/", None).await;
+    let asset = page
+        .split('"')
+        .find(|s| s.starts_with("/assets/") && s.ends_with(".js"))
+        .expect("the page names its script")
+        .to_owned();
+    let (status, script) = http(addr, "GET", &asset, None).await;
+    assert_eq!(status, 200);
+    const ASKED: usize = 40;
+    let socket = tokio::net::TcpSocket::new_v4().unwrap();
+    socket.set_recv_buffer_size(4096).unwrap();
+    let mut stream = socket.connect(addr).await.unwrap();
+    let request = format!("GET {asset} HTTP/1.1\r\nHost: x\r\n\r\n");
+    stream
+        .write_all(request.repeat(ASKED).as_bytes())
+        .await
+        .unwrap();
+    // Not reading: the server's write stalls once the socket buffers are full.
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    let started = Instant::now();
+    let got = read_until_closed(&mut stream, Duration::from_secs(20)).await;
+    let got = got.expect("the server closed the connection");
+    assert!(
+        got.len() < ASKED * script.len() / 2,
+        "{} of {} bytes sent: the server waited for the reader",
+        got.len(),
+        ASKED * script.len()
+    );
+    assert!(started.elapsed() < Duration::from_secs(10));
+    assert_eq!(healthz(addr).await.0, 200);
+}
