@@ -59,16 +59,17 @@ pub fn pi_5dof_limits() -> Vec<(f64, f64)> {
     PI_5DOF.iter().map(|&(_, _, _, lo, hi)| (lo, hi)).collect()
 }
 
-/// A seeded configuration of `oracle`'s arm, uniform within its limits, with more than
-/// `clearance` to every obstacle (by the oracle).
+/// A seeded configuration of `oracle`'s robot (DH or URDF), uniform within its limits,
+/// with more than `clearance` to every obstacle and (URDF) free of self-collision (by the
+/// oracle).
 ///
 /// # Panics
 /// When none of 100,000 draws is that clear.
 pub fn free_config(oracle: &Oracle, rng: &mut Rng, clearance: f64) -> Vec<f64> {
-    let (lo, hi): (Vec<f64>, Vec<f64>) = oracle.arm.joints.iter().map(|j| (j.min, j.max)).unzip();
+    let (lo, hi): (Vec<f64>, Vec<f64>) = oracle.arm.limits().into_iter().unzip();
     for _ in 0..100_000 {
         let q = rng.point_in(&lo, &hi);
-        if oracle.clearance(&q) > clearance {
+        if oracle.clearance(&q) > clearance && oracle.self_collision(&q).is_none() {
             return q;
         }
     }

@@ -4,6 +4,9 @@
 //!   the path as wire JSON and shares no code with `armplan-core`: its own forward
 //!   kinematics (written from the DH conventions), its own point/segment distances to
 //!   every obstacle type, and a dense interpolation of every segment.
+//! - [`urdf`]: the oracle's own URDF/SRDF reader, chain selection, forward kinematics,
+//!   self-collision pairs and shape distances (the `panda` and `ur5` presets embed
+//!   `robots/`).
 //! - [`fixtures`]: the paper's arm, scene and query, and the UR5 table, as wire JSON.
 //! - [`rng`]: a tiny seeded generator (splitmix64) for reproducible scenes and queries.
 //! - [`http`]: a minimal HTTP/1.1 client (keep-alive or one request per connection) for
@@ -13,3 +16,4 @@ pub mod fixtures;
 pub mod http;
 pub mod oracle;
 pub mod rng;
+pub mod urdf;

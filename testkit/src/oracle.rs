@@ -32,6 +32,8 @@
 
 use serde_json::Value;
 
+use crate::urdf::{UrdfArm, shape_distance};
+
 /// Default joint step of the dense interpolation (radians, per joint).
 pub const DEFAULT_STEP: f64 = 0.005;
 /// A sample collides when its clearance is below `-CLEARANCE_TOLERANCE`.
@@ -46,31 +48,31 @@ pub type V3 = [f64; 3];
 /// A 3x3 matrix as rows.
 pub type M3 = [[f64; 3]; 3];
 
-const I3: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+pub(crate) const I3: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
-fn sub(a: V3, b: V3) -> V3 {
+pub(crate) fn sub(a: V3, b: V3) -> V3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
-fn add(a: V3, b: V3) -> V3 {
+pub(crate) fn add(a: V3, b: V3) -> V3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
-fn scale(a: V3, s: f64) -> V3 {
+pub(crate) fn scale(a: V3, s: f64) -> V3 {
     [a[0] * s, a[1] * s, a[2] * s]
 }
-fn dot(a: V3, b: V3) -> f64 {
+pub(crate) fn dot(a: V3, b: V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
-fn cross(a: V3, b: V3) -> V3 {
+pub(crate) fn cross(a: V3, b: V3) -> V3 {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
 }
-fn norm(a: V3) -> f64 {
+pub(crate) fn norm(a: V3) -> f64 {
     dot(a, a).sqrt()
 }
-fn mul(a: &M3, b: &M3) -> M3 {
+pub(crate) fn mul(a: &M3, b: &M3) -> M3 {
     let mut c = [[0.0; 3]; 3];
     for (i, row) in c.iter_mut().enumerate() {
         for (j, v) in row.iter_mut().enumerate() {
@@ -79,21 +81,21 @@ fn mul(a: &M3, b: &M3) -> M3 {
     }
     c
 }
-fn apply(m: &M3, v: V3) -> V3 {
+pub(crate) fn apply(m: &M3, v: V3) -> V3 {
     [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
 }
-fn transpose(m: &M3) -> M3 {
+pub(crate) fn transpose(m: &M3) -> M3 {
     [
         [m[0][0], m[1][0], m[2][0]],
         [m[0][1], m[1][1], m[2][1]],
         [m[0][2], m[1][2], m[2][2]],
     ]
 }
-fn rot_x(t: f64) -> M3 {
+pub(crate) fn rot_x(t: f64) -> M3 {
     let (s, c) = t.sin_cos();
     [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]
 }
-fn rot_z(t: f64) -> M3 {
+pub(crate) fn rot_z(t: f64) -> M3 {
     let (s, c) = t.sin_cos();
     [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
 }
@@ -285,6 +287,97 @@ impl Arm {
             .map(|j| j.a.abs() + j.d.abs())
             .sum::<f64>()
             .max(1.0)
+    }
+}
+
+/// The oracle's robot: a DH arm of capsule links, or a URDF arm of collision shapes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Robot {
+    Dh(Arm),
+    Urdf(Box<UrdfArm>),
+}
+
+impl Robot {
+    /// The wire robot: `"pi-5dof"` or a DH table ([`Arm::from_wire`]); `"panda"`, `"ur5"`
+    /// or an object with `"urdf"` ([`UrdfArm::from_wire`]).
+    ///
+    /// # Errors
+    /// What the reader finds.
+    pub fn from_wire(robot: &Value) -> Result<Self, String> {
+        let urdf = match robot {
+            Value::String(s) => s == "panda" || s == "ur5",
+            Value::Object(o) => o.contains_key("urdf"),
+            _ => false,
+        };
+        if urdf {
+            Ok(Robot::Urdf(Box::new(UrdfArm::from_wire(robot)?)))
+        } else {
+            Arm::from_wire(robot).map(Robot::Dh)
+        }
+    }
+
+    /// The DH arm, if it is one.
+    pub fn as_dh(&self) -> Option<&Arm> {
+        match self {
+            Robot::Dh(a) => Some(a),
+            Robot::Urdf(_) => None,
+        }
+    }
+
+    /// The URDF arm, if it is one.
+    pub fn as_urdf(&self) -> Option<&UrdfArm> {
+        match self {
+            Robot::Dh(_) => None,
+            Robot::Urdf(u) => Some(u),
+        }
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        match self {
+            Robot::Dh(a) => a.dof(),
+            Robot::Urdf(u) => u.dof(),
+        }
+    }
+
+    /// Joint names: the URDF chain's, or `joint1..jointN` for a DH arm.
+    pub fn joint_names(&self) -> Vec<String> {
+        match self {
+            Robot::Dh(a) => (1..=a.dof()).map(|i| format!("joint{i}")).collect(),
+            Robot::Urdf(u) => u.joint_names(),
+        }
+    }
+
+    /// Joint limits `(min, max)`, in joint order.
+    pub fn limits(&self) -> Vec<(f64, f64)> {
+        match self {
+            Robot::Dh(a) => a.joints.iter().map(|j| (j.min, j.max)).collect(),
+            Robot::Urdf(u) => u.limits(),
+        }
+    }
+
+    /// Whether `q` has one finite value per joint within its limits (`tol`).
+    pub fn within_limits(&self, q: &[f64], tol: f64) -> bool {
+        match self {
+            Robot::Dh(a) => a.within_limits(q, tol),
+            Robot::Urdf(u) => u.within_limits(q, tol),
+        }
+    }
+
+    /// The end-effector point: the last DH frame's origin, or the URDF tip link's.
+    pub fn end_effector(&self, q: &[f64]) -> V3 {
+        match self {
+            Robot::Dh(a) => a.end_effector(q),
+            Robot::Urdf(u) => u.end_effector(q),
+        }
+    }
+
+    /// An upper bound of the reach, at least 1.
+    pub fn reach(&self) -> f64 {
+        match self {
+            Robot::Dh(a) => a.reach(),
+            Robot::Urdf(u) => u.reach(),
+        }
     }
 }
 
@@ -577,12 +670,25 @@ pub struct Verified {
     pub samples: u64,
     /// The smallest clearance seen (link surface to obstacle, margin subtracted).
     pub min_clearance: f64,
+    /// The smallest self-collision distance seen (URDF robots; `INFINITY` for DH arms
+    /// and robots without checked pairs).
+    pub min_self_clearance: f64,
+}
+
+/// A self-collision found by [`Oracle::self_collision`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SelfCollision {
+    pub link_a: String,
+    pub link_b: String,
+    /// Signed distance (negative: `-distance` is the depth).
+    pub distance: f64,
 }
 
 /// The independent dense path checker of one scene.
 #[derive(Clone, Debug)]
 pub struct Oracle {
-    pub arm: Arm,
+    /// The robot (named `arm` since DH arms were the only kind).
+    pub arm: Robot,
     pub solids: Vec<Solid>,
     pub margin: f64,
     /// Joint step of the dense interpolation (radians).
@@ -595,7 +701,7 @@ impl Oracle {
     /// # Errors
     /// A message for a robot or obstacle this oracle cannot read.
     pub fn new(scene: &Value) -> Result<Self, String> {
-        let arm = Arm::from_wire(&scene["robot"])?;
+        let arm = Robot::from_wire(&scene["robot"])?;
         let mut all = Vec::new();
         for (i, o) in scene["obstacles"]
             .as_array()
@@ -621,23 +727,95 @@ impl Oracle {
         self
     }
 
-    /// The smallest distance of any link capsule (its radius plus the margin) to any
-    /// obstacle: negative means a collision; `INFINITY` without obstacles.
+    /// The same oracle with more self-collision pairs left unchecked (either order): the
+    /// pairs the service reports it disabled. `O(pairs * links)`.
+    ///
+    /// # Errors
+    /// A name that is not a link of the URDF robot, or any pair for a DH arm.
+    pub fn with_disabled_pairs(mut self, pairs: Vec<(String, String)>) -> Result<Self, String> {
+        match &mut self.arm {
+            Robot::Urdf(u) => u.disable_pairs(&pairs)?,
+            Robot::Dh(_) if pairs.is_empty() => {}
+            Robot::Dh(_) => return Err("a DH arm has no self-collision pairs".into()),
+        }
+        Ok(self)
+    }
+
+    /// The smallest distance of any link shape (a DH link's capsule or a URDF collision
+    /// shape, inflated by the margin) to any obstacle: negative means a collision;
+    /// `INFINITY` without obstacles. Self-collision is not part of it (see
+    /// [`Oracle::self_collision`]).
     pub fn clearance(&self, q: &[f64]) -> f64 {
-        let p = self.arm.origins(q);
+        match &self.arm {
+            Robot::Dh(arm) => {
+                let p = arm.origins(q);
+                let mut best = f64::INFINITY;
+                for (i, r) in arm.radii.iter().enumerate() {
+                    let reach = r + self.margin;
+                    for s in &self.solids {
+                        best = best.min(segment_distance(s, p[i], p[i + 1]) - reach);
+                    }
+                }
+                best
+            }
+            Robot::Urdf(u) => self.world_clearance(&u.shapes(q)),
+        }
+    }
+
+    fn world_clearance(&self, shapes: &[Vec<Solid>]) -> f64 {
         let mut best = f64::INFINITY;
-        for (i, r) in self.arm.radii.iter().enumerate() {
-            let reach = r + self.margin;
-            for s in &self.solids {
-                best = best.min(segment_distance(s, p[i], p[i + 1]) - reach);
+        for link in shapes {
+            for a in link {
+                for s in &self.solids {
+                    best = best.min(shape_distance(a, s) - self.margin);
+                }
             }
         }
         best
     }
 
-    /// Whether `q` is within limits and collision-free.
+    /// The smallest distance between two links of a checked pair (no margin); `INFINITY`
+    /// for a DH arm or without pairs.
+    pub fn self_clearance(&self, q: &[f64]) -> f64 {
+        match &self.arm {
+            Robot::Dh(_) => f64::INFINITY,
+            Robot::Urdf(u) => u.self_distance(&u.shapes(q)).map_or(f64::INFINITY, |d| d.0),
+        }
+    }
+
+    /// The deepest self-collision of `q` (distance below `-CLEARANCE_TOLERANCE`), if any.
+    pub fn self_collision(&self, q: &[f64]) -> Option<SelfCollision> {
+        let u = self.arm.as_urdf()?;
+        self_hit(u, &u.shapes(q))
+    }
+
+    /// Whether `q` is within limits, clear of every obstacle and (URDF) of itself.
     pub fn config_valid(&self, q: &[f64]) -> bool {
-        self.arm.within_limits(q, LIMIT_TOLERANCE) && self.clearance(q) >= -CLEARANCE_TOLERANCE
+        if !self.arm.within_limits(q, LIMIT_TOLERANCE) {
+            return false;
+        }
+        match &self.arm {
+            Robot::Dh(_) => self.clearance(q) >= -CLEARANCE_TOLERANCE,
+            Robot::Urdf(u) => {
+                let shapes = u.shapes(q);
+                self.world_clearance(&shapes) >= -CLEARANCE_TOLERANCE
+                    && self_hit(u, &shapes).is_none()
+            }
+        }
+    }
+
+    /// World clearance and self distance (with its pair) of one sample.
+    fn distances(&self, q: &[f64]) -> (f64, Option<(f64, String, String)>) {
+        match &self.arm {
+            Robot::Dh(_) => (self.clearance(q), None),
+            Robot::Urdf(u) => {
+                let shapes = u.shapes(q);
+                let own = u
+                    .self_distance(&shapes)
+                    .map(|(d, i, j)| (d, u.links[i].name.clone(), u.links[j].name.clone()));
+                (self.world_clearance(&shapes), own)
+            }
+        }
     }
 
     /// Re-verifies a wire path (see the module doc).
@@ -723,6 +901,7 @@ impl Oracle {
         let mut out = Verified {
             samples: 0,
             min_clearance: f64::INFINITY,
+            min_self_clearance: f64::INFINITY,
         };
         for (i, pair) in qs.windows(2).enumerate() {
             let (a, b) = (&pair[0], &pair[1]);
@@ -744,17 +923,42 @@ impl Oracle {
                 if !self.arm.within_limits(&q, LIMIT_TOLERANCE) {
                     return Err(format!("segment {i}: {q:?} out of limits"));
                 }
-                let c = self.clearance(&q);
+                let at = if k == 0 {
+                    format!(" (waypoint {i})")
+                } else if k == n {
+                    format!(" (waypoint {})", i + 1)
+                } else {
+                    String::new()
+                };
+                let (c, own) = self.distances(&q);
                 out.min_clearance = out.min_clearance.min(c);
                 if c < -CLEARANCE_TOLERANCE {
                     return Err(format!(
-                        "segment {i}: collision (clearance {c:.3e}) at {q:?} between {a:?} and {b:?}"
+                        "segment {i}{at}: collision (clearance {c:.3e}) at {q:?} between {a:?} and {b:?}"
                     ));
+                }
+                if let Some((d, la, lb)) = own {
+                    out.min_self_clearance = out.min_self_clearance.min(d);
+                    if d < -CLEARANCE_TOLERANCE {
+                        return Err(format!(
+                            "segment {i}{at}: self-collision of {la} and {lb} (depth {:.3e}) at {q:?} between {a:?} and {b:?}",
+                            -d
+                        ));
+                    }
                 }
             }
         }
         Ok(out)
     }
+}
+
+fn self_hit(u: &UrdfArm, shapes: &[Vec<Solid>]) -> Option<SelfCollision> {
+    let (d, i, j) = u.self_distance(shapes)?;
+    (d < -CLEARANCE_TOLERANCE).then(|| SelfCollision {
+        link_a: u.links[i].name.clone(),
+        link_b: u.links[j].name.clone(),
+        distance: d,
+    })
 }
 
 /// A joint vector from a JSON array of numbers.

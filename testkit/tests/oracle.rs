@@ -3,12 +3,12 @@
 //! and paths that miss their query; and its kinematics match hand-computed poses.
 
 use armplan_testkit::fixtures::{self, PAPER_GOAL, PAPER_START};
-use armplan_testkit::oracle::{Arm, Oracle};
+use armplan_testkit::oracle::{Arm, Oracle, Robot};
 use serde_json::{Value, json};
 
 /// A wire path through `qs` with positions from the oracle's own FK (so that only the
 /// property under test is wrong).
-fn path(arm: &Arm, qs: &[Vec<f64>]) -> Value {
+fn path(arm: &Robot, qs: &[Vec<f64>]) -> Value {
     let waypoints: Vec<Value> = qs
         .iter()
         .map(|q| json!({"joints": q, "position": arm.end_effector(q)}))
