@@ -9,26 +9,47 @@
 //!   (tolerance [`POSITION_TOLERANCE`] per unit of reach);
 //! - every segment is interpolated linearly in joint space so that no joint moves more
 //!   than the oracle's step (default [`DEFAULT_STEP`] rad) between samples, and every
-//!   sample (waypoints included) is within limits and keeps each link capsule (radius
-//!   plus the scene's margin) clear of every obstacle (tolerance [`CLEARANCE_TOLERANCE`]).
+//!   sample (waypoints included) is within limits, keeps each link shape (radius plus
+//!   the scene's margin) clear of every obstacle (tolerance [`CLEARANCE_TOLERANCE`]) and,
+//!   for a URDF robot, is free of self-collision (a checked link pair closer than
+//!   `-CLEARANCE_TOLERANCE`; the message names the two links, the segment or waypoint
+//!   and the depth).
 //!
 //! [`Oracle::verify_query`] also checks that the path starts at the query's start and ends
 //! at its goal (joints, or an end-effector position).
 //!
-//! Nothing here calls `armplan-core`: the forward kinematics is written from the DH
-//! conventions the API documents (modified: `Rx(alpha) Dx(a) Rz(theta) Dz(d)`; standard:
-//! `Rz(theta) Dz(d) Dx(a) Rx(alpha)`; link `i` is the segment between the origins of frames
-//! `i` and `i + 1`, frame 0 the world origin), and the distances are plain point
-//! distances to each solid minimised along a link by golden-section search (the distance
-//! from a point moving along a segment to a convex set is convex in the segment
-//! parameter). Obstacle types: box, sphere, cylinder, capsule, halfspace, convex (its hull
-//! found by brute force over point triples), mesh (a surface: each triangle on its own).
-//! Self-collision is not modelled (nor is it by the service).
+//! Nothing here calls `armplan-core`.
+//!
+//! # Robots ([`Robot`])
+//! - DH arms (`"pi-5dof"` or a table): the forward kinematics is written from the DH
+//!   conventions the API documents (modified: `Rx(alpha) Dx(a) Rz(theta) Dz(d)`;
+//!   standard: `Rz(theta) Dz(d) Dx(a) Rx(alpha)`; link `i` is the capsule between the
+//!   origins of frames `i` and `i + 1`, frame 0 the world origin). Self-collision is not
+//!   modelled for them (nor is it by the service).
+//! - URDF arms (`"panda"`, `"ur5"`, or `{"urdf", "srdf"?, "base_link"?, "tip_link"?}`):
+//!   [`crate::urdf`] reads the documents itself, selects the chain as the service
+//!   does, and places every robot link's spheres, boxes and cylinders (metres; the base
+//!   frame is the world frame; the end effector is the tip link's origin). Every shape of
+//!   every robot link, static ones included, is checked against every obstacle, inflated
+//!   by the margin; the link pairs of [`crate::urdf::UrdfArm::pairs`] (neither rigidly
+//!   attached, nor parent and child, nor disabled by the SRDF or
+//!   [`Oracle::with_disabled_pairs`]) are checked against each other without the margin.
+//!
+//! # Distances
+//! Plain point distances to each solid; a DH link's is minimised along the link by
+//! golden-section search (the distance from a point moving along a segment to a convex
+//! set is convex in the segment parameter). A URDF sphere is its centre's point
+//! distance minus its radius (exact while the centre is outside the solid); a box or
+//! cylinder shape goes through GJK ([`crate::urdf::shape_distance`] says what is exact).
+//! Obstacle types: box, sphere, cylinder, capsule, halfspace, convex (its hull found by
+//! brute force over point triples), mesh (a surface: each triangle on its own).
 //!
 //! # Complexity
 //! [`Oracle::verify`] costs `O(S * L * T * 100)` point distances for `S` samples, `L`
-//! links and `T` solids (a mesh counts one solid per triangle). [`Oracle::new`] costs
-//! `O(n^4)` for a convex obstacle of `n` points (the service bounds `n`).
+//! DH links and `T` solids (a mesh counts one solid per triangle); for a URDF robot,
+//! `O(S * (G * T + P))` shape distances for `G` collision shapes and `P` checked shape
+//! pairs. [`Oracle::new`] costs `O(n^4)` for a convex obstacle of `n` points (the service
+//! bounds `n`).
 
 use serde_json::Value;
 

@@ -38,13 +38,18 @@
 //! shape's point distance is exact: sphere-sphere `|c1 - c2| - r1 - r2`; sphere-other
 //! `point_distance(other, c) - r` (exact while the centre is outside the other shape;
 //! `-r` when it is inside, so the sign is right but the depth understated). Between two
-//! non-sphere shapes (boxes, cylinders, capsules, triangles, hulls) the value is GJK's
-//! lower bound of the distance, within 1e-11 of the true distance when they are apart
-//! (never above it); when they touch or overlap it is minus an upper bound of the
-//! penetration depth, the smallest support overlap over 200 fixed directions plus the
-//! shapes' face normals and axes (so the sign is right and the depth over-stated by at
-//! most the direction sampling). Against a halfspace the value is exact (`min n.x - o`
-//! over the shape).
+//! other shapes (box, cylinder, capsule, triangle, hull; [`convex_distance`] also takes
+//! spheres) the value comes from GJK, a sphere or capsule entering as its core point or
+//! segment with its radius subtracted afterwards. When the shapes are apart it is GJK's lower bound of the
+//! distance, never above the true distance: within 1e-11 when GJK meets its stopping
+//! test (upper minus lower bound below 1e-11, as polytope pairs do), else the best lower
+//! bound after 512 iterations (curved pairs, cylinder against box or cylinder: the worst
+//! seen over 20,000 random pairs was 4e-11 below). When they touch (closer than 1e-12) or
+//! overlap it is minus an upper bound of the penetration depth: the smallest support
+//! overlap over 200 fixed directions plus the shapes' face normals and axes and the line
+//! of their centres (the sign is right; the depth is exact when the separating direction
+//! is one of those, as for two boxes meeting face to face, and over-stated otherwise).
+//! Against a halfspace the value is exact (`min n.x - o` over the shape).
 
 use std::collections::{HashMap, HashSet};
 
@@ -956,52 +961,33 @@ fn closest_segment(a: V3, b: V3) -> (V3, Vec<V3>) {
     }
 }
 
-/// Closest point to the origin on triangle `abc` (Ericson 5.1.5) and its support.
+/// Closest point to the origin on triangle `abc` and its support: the projection on the
+/// plane when it falls inside (sign tests of the edge normals), else the closest of the
+/// three edges. Written this way rather than by barycentric formulas, whose cancellation
+/// on long thin triangles (GJK's simplex near a flat contact) stalled GJK 5e-10 above the
+/// distance.
 fn closest_triangle(a: V3, b: V3, c: V3) -> (V3, Vec<V3>) {
-    let (ab, ac) = (sub(b, a), sub(c, a));
-    let n = cross(ab, ac);
-    if dot(n, n) <= 1e-24 * dot(ab, ab).max(dot(ac, ac)).powi(2).max(1e-300) {
-        let cands = [
+    let n = cross(sub(b, a), sub(c, a));
+    let nn = norm(n);
+    let edges = || {
+        [
             closest_segment(a, b),
             closest_segment(b, c),
             closest_segment(a, c),
-        ];
-        return cands
-            .into_iter()
-            .min_by(|x, y| dot(x.0, x.0).total_cmp(&dot(y.0, y.0)))
-            .unwrap_or((a, vec![a]));
+        ]
+        .into_iter()
+        .min_by(|x, y| dot(x.0, x.0).total_cmp(&dot(y.0, y.0)))
+        .unwrap_or((a, vec![a]))
+    };
+    if nn <= 1e-300 {
+        return edges();
     }
-    let ap = scale(a, -1.0);
-    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return (a, vec![a]);
-    }
-    let bp = scale(b, -1.0);
-    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return (b, vec![b]);
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return (add(a, scale(ab, d1 / (d1 - d3))), vec![a, b]);
-    }
-    let cp = scale(c, -1.0);
-    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return (c, vec![c]);
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return (add(a, scale(ac, d2 / (d2 - d6))), vec![a, c]);
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (add(b, scale(sub(c, b), w)), vec![b, c]);
-    }
-    let denom = 1.0 / (va + vb + vc);
-    let (v, w) = (vb * denom, vc * denom);
-    (add(a, add(scale(ab, v), scale(ac, w))), vec![a, b, c])
+    let n = scale(n, 1.0 / nn);
+    let p = scale(n, dot(n, a));
+    let inside = [(a, b), (b, c), (c, a)]
+        .iter()
+        .all(|&(u, v)| dot(cross(sub(v, u), sub(p, u)), n) > 0.0);
+    if inside { (p, vec![a, b, c]) } else { edges() }
 }
 
 /// Closest point to the origin on the hull of the simplex, and the reduced simplex;
@@ -1038,12 +1024,14 @@ fn closest_simplex(s: &[V3]) -> Option<(V3, Vec<V3>)> {
 
 /// GJK on `a - b`: a lower bound of the distance within 1e-11 when apart; `None` when
 /// the shapes touch (closer than 1e-12) or overlap.
+const GJK_ITERATIONS: usize = 512;
+
 fn gjk(a: &Solid, b: &Solid) -> Option<f64> {
     let x0 = [1.0, 0.0, 0.0];
     let mut v = sub(support(a, x0), support(b, scale(x0, -1.0)));
     let mut simplex = vec![v];
     let mut lower = f64::NEG_INFINITY;
-    for _ in 0..256 {
+    for _ in 0..GJK_ITERATIONS {
         let vn = norm(v);
         if vn <= 1e-12 {
             return None;
@@ -1098,7 +1086,9 @@ fn centre(s: &Solid) -> V3 {
 }
 
 /// The signed distance between two convex solids by GJK (see the module doc); a
-/// halfspace is handled exactly.
+/// halfspace is handled exactly (two halfspaces give `-INFINITY`). Costs at most 512
+/// GJK iterations, each one support query per solid (`O(1)`, or `O(vertices)` for a
+/// hull), plus 400+ support queries when the solids overlap.
 pub fn convex_distance(a: &Solid, b: &Solid) -> f64 {
     match (a, b) {
         (Solid::Plane(..), Solid::Plane(..)) => f64::NEG_INFINITY,
@@ -1106,26 +1096,42 @@ pub fn convex_distance(a: &Solid, b: &Solid) -> f64 {
             // min over s of n.x, minus the offset.
             dot(*n, support(s, scale(*n, -1.0))) - o
         }
-        _ => match gjk(a, b) {
-            Some(d) => d,
-            None => {
-                let mut dirs = fibonacci_directions(200);
-                own_directions(a, &mut dirs);
-                own_directions(b, &mut dirs);
-                dirs.push(sub(centre(a), centre(b)));
-                let depth = dirs
-                    .iter()
-                    .filter_map(|d| {
-                        let n = norm(*d);
-                        (n > 0.0).then(|| scale(*d, 1.0 / n))
-                    })
-                    .flat_map(|d| [d, scale(d, -1.0)])
-                    .map(|d| {
-                        dot(support(a, d), d) + dot(support(b, scale(d, -1.0)), scale(d, -1.0))
-                    })
-                    .fold(f64::INFINITY, f64::min);
-                -depth
-            }
-        },
+        _ => {
+            // Round shapes as their core (a point or a segment) and a radius: GJK then
+            // meets only polytopes and cylinders.
+            let (ca, ra) = core(a);
+            let (cb, rb) = core(b);
+            penetration_or_gjk(&ca, &cb) - ra - rb
+        }
     }
+}
+
+/// A sphere or capsule as its core segment (radius 0) and its radius; other solids as
+/// themselves.
+fn core(s: &Solid) -> (Solid, f64) {
+    match s {
+        Solid::Sphere(c, r) => (Solid::Capsule(*c, *c, 0.0), *r),
+        Solid::Capsule(a, b, r) => (Solid::Capsule(*a, *b, 0.0), *r),
+        other => (other.clone(), 0.0),
+    }
+}
+
+fn penetration_or_gjk(a: &Solid, b: &Solid) -> f64 {
+    if let Some(d) = gjk(a, b) {
+        return d;
+    }
+    let mut dirs = fibonacci_directions(200);
+    own_directions(a, &mut dirs);
+    own_directions(b, &mut dirs);
+    dirs.push(sub(centre(a), centre(b)));
+    let depth = dirs
+        .iter()
+        .filter_map(|d| {
+            let n = norm(*d);
+            (n > 0.0).then(|| scale(*d, 1.0 / n))
+        })
+        .flat_map(|d| [d, scale(d, -1.0)])
+        .map(|d| dot(support(a, d), d) + dot(support(b, scale(d, -1.0)), scale(d, -1.0)))
+        .fold(f64::INFINITY, f64::min);
+    -depth
 }
