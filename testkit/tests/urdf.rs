@@ -244,16 +244,15 @@ fn ready_is_free_and_a_folded_panda_collides_with_itself() {
     assert!(oracle.self_collision(&ready).is_none());
     assert!(oracle.self_clearance(&ready) > 0.0);
     assert!(oracle.config_valid(&ready));
-    // Fold: joint 2 forward, joint 4 and 6 swept; the hand side must meet the base side.
+    // Fold: joint 2 forward, joint 4 and 6 swept, until the hand (or link7, or a finger)
+    // meets link0..2 (the deepest pair of a sample is the one reported).
     let hand_side = [
-        "panda_link5",
-        "panda_link6",
         "panda_link7",
         "panda_hand",
         "panda_leftfinger",
         "panda_rightfinger",
     ];
-    let base_side = ["panda_link0", "panda_link1", "panda_link2", "panda_link3"];
+    let base_side = ["panda_link0", "panda_link1", "panda_link2"];
     let mut found = None;
     'sweep: for i4 in 0..=30 {
         for i6 in 0..=30 {
