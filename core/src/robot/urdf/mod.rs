@@ -44,6 +44,7 @@
 
 mod chain;
 mod error;
+pub mod mesh;
 mod parse;
 mod srdf;
 
