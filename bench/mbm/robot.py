@@ -62,7 +62,8 @@ ROBOTS = {
         "tip": "tool0",
         # Not the SRDF "home" (arm straight up): a common elbow-up working pose, with
         # the hand pointing down in front of the base (see generate.py).
-        "ready": [0.0, -1.9, 1.9, -1.57, -1.57, 0.0],
+        # The pan turns it to face +x (the URDF's base yaw is 1.57 + the DH's pi).
+        "ready": [-1.87, -1.9, 1.9, -1.57, -1.57, 0.0],
     },
 }
 
