@@ -2102,18 +2102,50 @@ components:
           default: []
         roadmap: {$ref: '#/components/schemas/RoadmapParams'}
     Robot:
-      description: A preset name or a Denavit-Hartenberg table.
+      description: A preset name, a Denavit-Hartenberg table, or a URDF robot (an object with `urdf`).
       oneOf:
         - $ref: '#/components/schemas/RobotPreset'
         - $ref: '#/components/schemas/DhRobot'
+        - $ref: '#/components/schemas/UrdfRobot'
     RobotPreset:
       description: |
         A built-in robot. `pi-5dof`: the paper's arm (modified DH, cm, link radius 1.0 cm,
-        limits t1 [-pi,pi], t2 [0,pi], t3 [-pi,pi], t4 [-3pi/2,pi/2], t5 [-pi,pi]). An
-        unknown name is rejected with `invalid_robot`.
+        limits t1 [-pi,pi], t2 [0,pi], t3 [-pi,pi], t4 [-3pi/2,pi/2], t5 [-pi,pi]).
+        `panda`: Franka Emika Panda from its URDF sphere model (59 spheres, hand and
+        fingers included) and SRDF, metres, joints `panda_joint1..7`, tip `panda_link7`.
+        `ur5`: UR5 on a table mount with a force-torque sensor and a Robotiq 85 gripper
+        (40 spheres), metres, six arm joints, tip `wrist_3_link`. An unknown name is
+        rejected with `invalid_robot`.
       type: string
       minLength: 1
-      examples: [pi-5dof]
+      examples: [pi-5dof, panda, ur5]
+    UrdfRobot:
+      description: |
+        A robot from its URDF document. The movable chain is the path of non-fixed joints
+        from `base_link` to `tip_link`; links fixed to its links (flange, hand, fingers)
+        move with them and keep their collision geometry. Joint vectors follow the chain's
+        movable joints, base to tip (`robot.joint_names` of scene answers). Joints:
+        revolute, continuous (bounds [-pi, pi]), prismatic, fixed; mimic (on a movable
+        joint), floating and planar joints are refused. Collision geometry: `<collision>`
+        spheres, boxes, cylinders, and meshes as the convex hull of their vertices (with
+        `scale`). Self-collision: every link pair with at least two movable joints between
+        them is checked, except the SRDF's `disable_collisions` pairs, or without an SRDF
+        the pairs colliding in every one of 1,000 seeded configurations. Lengths are metres.
+        A bad document is `invalid_robot` with `field` naming the element, e.g.
+        `robot.urdf.joint[2].limit.lower`. DTDs (and so entity expansion) are refused;
+        at most 4 MiB, 256 links, 256 joints, 4,096 collision elements.
+      type: object
+      additionalProperties: false
+      required: [urdf]
+      properties:
+        urdf: {type: string, minLength: 1, description: 'The URDF document (XML text).'}
+        srdf: {type: string, description: 'An SRDF document; its `disable_collisions` pairs are not checked.'}
+        base_link: {type: string, description: 'Start of the chain. Default: the root link.'}
+        tip_link: {type: string, description: 'End of the chain, the end-effector link. Default: the end of the only chain of movable joints (a tree with several needs it).'}
+        meshes:
+          description: 'Mesh files by the `filename` written in the URDF: base64 of an STL (binary or ASCII) or OBJ file, at most 16 MiB and 200,000 triangles each.'
+          type: object
+          additionalProperties: {type: string}
     DhRobot:
       description: A serial chain of revolute joints given by its DH table.
       type: object
@@ -2363,6 +2395,7 @@ components:
         error:
           description: Why the build failed (code `scene_failed`).
           $ref: '#/components/schemas/Problem'
+        robot: {$ref: '#/components/schemas/RobotInfo'}
         scene:
           description: |
             The scene's definition in the service's canonical form: every roadmap parameter
@@ -2373,6 +2406,27 @@ components:
             /v1/scenes/{scene_id}` (building, ready or failed, in memory or only in the
             store); left out of `POST /v1/scenes` answers, whose client has just sent it.
           $ref: '#/components/schemas/Scene'
+    RobotInfo:
+      description: What the service made of the scene's robot (answers of `POST /v1/scenes` and `GET /v1/scenes/{scene_id}`).
+      type: object
+      additionalProperties: false
+      required: [joint_names, collision_shapes, self_collision_pairs]
+      properties:
+        joint_names:
+          description: The movable joints, base to tip (DH robots `joint1`..); the order of every joint vector.
+          type: array
+          items: {type: string}
+        tip_link: {type: string, description: 'The end-effector link (URDF robots).'}
+        collision_shapes: {type: integer, minimum: 0, description: 'Collision geometries of the robot (DH: one capsule per link).'}
+        self_collision_pairs: {type: integer, minimum: 0, description: 'Link pairs checked for self-collision (DH robots: none).'}
+        always_colliding:
+          description: Link pairs left unchecked because they collided in every sampled configuration (URDF robots without an SRDF).
+          type: array
+          items:
+            type: array
+            items: {type: string}
+            minItems: 2
+            maxItems: 2
     BuildState:
       type: string
       enum: [building, ready, failed]
@@ -2667,9 +2721,19 @@ components:
           description: The end-effector point, the origin of the last frame (robot units).
           $ref: '#/components/schemas/Point'
         frames:
-          description: '`dof + 1` frames in world coordinates: frame 0 is the base, frame k the pose after k link transforms.'
+          description: '`dof + 1` frames in world coordinates: frame 0 is the base; DH: frame k the pose after k link transforms; URDF: frame k the link that movable joint k drives.'
           type: array
           items: {$ref: '#/components/schemas/Frame'}
+        links:
+          description: URDF robots only, every link's pose by name (base link frame).
+          type: array
+          items:
+            type: object
+            required: [name, origin, rotation]
+            properties:
+              name: {type: string}
+              origin: {$ref: '#/components/schemas/Point'}
+              rotation: {$ref: '#/components/schemas/Quaternion'}
     Frame:
       type: object
       required: [origin, rotation]

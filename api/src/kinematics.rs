@@ -39,12 +39,29 @@ pub struct FkRequest {
 /// Answer of `POST /v1/fk`.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 pub struct FkResponse {
-    /// The end-effector point: the origin of the last frame (robot units).
+    /// The end-effector point: the origin of the last DH frame, or of a URDF robot's
+    /// tip link (robot units).
     pub position: Point,
-    /// `dof + 1` frames in world coordinates: frame 0 is the base (world) frame, frame `k`
-    /// the pose after the first `k` link transforms. The links' collision capsules run
-    /// between consecutive origins.
+    /// `dof + 1` frames in world coordinates: frame 0 is the base (world) frame. DH: frame
+    /// `k` is the pose after the first `k` link transforms (the links' collision capsules
+    /// run between consecutive origins). URDF: frame `k` is the frame of the link that
+    /// movable joint `k` (1-based) drives.
     pub frames: Vec<Frame>,
+    /// URDF robots: the pose of every link of the robot (the chain's links and those fixed
+    /// to them), in the base link's frame, by name.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub links: Vec<LinkPose>,
+}
+
+/// A named link's pose.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct LinkPose {
+    /// The URDF link name.
+    pub name: String,
+    /// Origin (metres).
+    pub origin: Point,
+    /// Orientation, unit quaternion `[w, x, y, z]`.
+    pub rotation: Quaternion,
 }
 
 /// A pose in world coordinates.

@@ -40,7 +40,7 @@ pub mod scene;
 pub mod status;
 
 pub use kinematics::{
-    Elbow, FkRequest, FkResponse, Frame, IkRequest, IkResponse, IkSolution, Shoulder,
+    Elbow, FkRequest, FkResponse, Frame, IkRequest, IkResponse, IkSolution, LinkPose, Shoulder,
 };
 pub use plan::{
     BatchItem, BatchRequest, BatchResponse, CacheOutcome, Endpoint, InvalidQuery, InvalidStatus,
@@ -50,8 +50,8 @@ pub use plan::{
 pub use problem::{PROBLEM_CONTENT_TYPE, Problem, ProblemCode};
 pub use scene::{
     BuildState, BuildTiming, Convention, DhJoint, DhRobot, Engine, LinkRadius, Obstacle, PI_5DOF,
-    RoadmapExport, RoadmapNode, RoadmapParams, RoadmapTotals, Robot, Scene, SceneList,
-    SceneListing, SceneStats, SceneStatus,
+    RoadmapExport, RoadmapNode, RoadmapParams, RoadmapTotals, Robot, RobotInfo, Scene, SceneList,
+    SceneListing, SceneStats, SceneStatus, UrdfRobot,
 };
 pub use status::{Health, HealthStatus, Readiness, ReadyStatus};
 

@@ -35,11 +35,13 @@ pub struct Scene {
     pub roadmap: RoadmapParams,
 }
 
-/// The arm: either a preset name (`"pi-5dof"`) or a Denavit-Hartenberg table.
+/// The arm: a preset name (`"pi-5dof"`, `"panda"`, `"ur5"`), a Denavit-Hartenberg table,
+/// or a URDF document.
 ///
-/// On the wire it is a JSON string or a JSON object (no tag). Deserializing dispatches on
-/// the JSON type, so a malformed table reports the table's own error (e.g. an unknown field
-/// of a joint) rather than "matched no variant".
+/// On the wire it is a JSON string or a JSON object (no tag): an object with a `urdf`
+/// member is a URDF robot, any other object a DH table. Deserializing dispatches on the
+/// JSON type and that member, so a malformed table reports the table's own error (e.g. an
+/// unknown field of a joint) rather than "matched no variant".
 #[derive(Serialize, Debug, Clone, PartialEq)]
 #[serde(untagged)]
 pub enum Robot {
@@ -50,6 +52,119 @@ pub enum Robot {
     Preset(String),
     /// Any serial chain of revolute joints given by its DH table.
     Dh(DhRobot),
+    /// A robot described by URDF (and SRDF) documents.
+    Urdf(UrdfRobot),
+}
+
+/// A robot from its URDF document: `{"urdf", "srdf", "base_link", "tip_link", "meshes"}`.
+///
+/// Lengths are metres (the URDF's); the whole scene shares them.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfRobot {
+    /// The URDF document (XML text). Required.
+    pub urdf: String,
+    /// An SRDF document whose `disable_collisions` pairs are not checked for
+    /// self-collision. Optional; without it, link pairs in collision in every one of a
+    /// seeded sample of configurations are not checked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub srdf: Option<String>,
+    /// Where the movable chain starts. Optional; default: the root link.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_link: Option<String>,
+    /// Where it ends (its origin is the end-effector point). Optional; default: the end
+    /// of the only chain of movable joints below the base.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_link: Option<String>,
+    /// Mesh files named by `<mesh filename>`: filename as written in the URDF to the
+    /// base64 of the STL or OBJ file. Optional; needed for every mesh the robot uses.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub meshes: std::collections::BTreeMap<String, String>,
+}
+
+/// Every member a robot object may have (DH or URDF), read first so that an object can
+/// be dispatched on its `urdf` member with the strict field checks of each form.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotObject {
+    convention: Option<Convention>,
+    joints: Option<Vec<DhJoint>>,
+    link_radius: Option<LinkRadius>,
+    urdf: Option<String>,
+    srdf: Option<String>,
+    base_link: Option<String>,
+    tip_link: Option<String>,
+    #[serde(default)]
+    meshes: std::collections::BTreeMap<String, String>,
+}
+
+impl RobotObject {
+    fn into_robot<E: de::Error>(self) -> Result<Robot, E> {
+        match self.urdf {
+            Some(urdf) => {
+                for (given, name) in [
+                    (self.convention.is_some(), "convention"),
+                    (self.joints.is_some(), "joints"),
+                    (self.link_radius.is_some(), "link_radius"),
+                ] {
+                    if given {
+                        return Err(E::custom(format!(
+                            "unknown field `{name}` of a URDF robot (a robot is either a DH table or a URDF document)"
+                        )));
+                    }
+                }
+                Ok(Robot::Urdf(UrdfRobot {
+                    urdf,
+                    srdf: self.srdf,
+                    base_link: self.base_link,
+                    tip_link: self.tip_link,
+                    meshes: self.meshes,
+                }))
+            }
+            None => {
+                for (given, name) in [
+                    (self.srdf.is_some(), "srdf"),
+                    (self.base_link.is_some(), "base_link"),
+                    (self.tip_link.is_some(), "tip_link"),
+                    (!self.meshes.is_empty(), "meshes"),
+                ] {
+                    if given {
+                        return Err(E::custom(format!(
+                            "`{name}` belongs to a URDF robot, which needs `urdf`"
+                        )));
+                    }
+                }
+                Ok(Robot::Dh(DhRobot {
+                    convention: self
+                        .convention
+                        .ok_or_else(|| E::missing_field("convention"))?,
+                    joints: self.joints.ok_or_else(|| E::missing_field("joints"))?,
+                    link_radius: self
+                        .link_radius
+                        .ok_or_else(|| E::missing_field("link_radius"))?,
+                }))
+            }
+        }
+    }
+}
+
+/// What the service made of a scene's robot: `robot` of scene status answers.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotInfo {
+    /// The movable joints, base to tip: the order of every joint vector.
+    pub joint_names: Vec<String>,
+    /// The end-effector link (URDF robots).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_link: Option<String>,
+    /// Links carrying collision geometry, and geometries in all.
+    pub collision_shapes: usize,
+    /// Link pairs checked for self-collision.
+    pub self_collision_pairs: usize,
+    /// Link pairs left unchecked because they collided in every sampled configuration
+    /// (URDF robots given without an SRDF).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub always_colliding: Vec<[String; 2]>,
 }
 
 impl<'de> Deserialize<'de> for Robot {
@@ -60,7 +175,7 @@ impl<'de> Deserialize<'de> for Robot {
             type Value = Robot;
 
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a robot preset name (e.g. \"pi-5dof\") or a DH table object")
+                f.write_str("a robot preset name (e.g. \"pi-5dof\"), a DH table object or a URDF robot object")
             }
 
             fn visit_str<E: de::Error>(self, v: &str) -> Result<Robot, E> {
@@ -72,7 +187,7 @@ impl<'de> Deserialize<'de> for Robot {
             }
 
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Robot, A::Error> {
-                DhRobot::deserialize(MapAccessDeserializer::new(map)).map(Robot::Dh)
+                RobotObject::deserialize(MapAccessDeserializer::new(map))?.into_robot()
             }
         }
 
@@ -345,6 +460,10 @@ pub struct SceneStatus {
     /// Why the build failed (code `scene_failed`); present when `status` is `failed`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<Problem>,
+    /// What the service made of the robot: joint order, shapes, self-collision pairs.
+    /// Present in answers of `POST /v1/scenes` and `GET /v1/scenes/{scene_id}`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotInfo>,
     /// The scene's definition in the service's canonical form: every roadmap parameter
     /// written out, the robot and obstacles as the scene was first prepared under this id
     /// (another spelling of the same scene, e.g. its obstacles in another order, names the

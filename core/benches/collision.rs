@@ -15,9 +15,9 @@ fn bench(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let mut random = || -> Vec<Real> {
         robot
-            .joints()
+            .limits()
             .iter()
-            .map(|j| rng.random_range(j.min..=j.max))
+            .map(|&(lo, hi)| rng.random_range(lo..=hi))
             .collect()
     };
     let qs: Vec<Vec<Real>> = (0..1024).map(|_| random()).collect();
@@ -27,11 +27,11 @@ fn bench(c: &mut Criterion) {
         let a = random();
         let b: Vec<Real> = a
             .iter()
-            .zip(robot.joints())
+            .zip(robot.limits())
             .enumerate()
-            .map(|(k, (v, j))| {
+            .map(|(k, (v, &(lo, hi)))| {
                 let d = if k == 0 { 0.3 } else { 0.15 };
-                (v + d).clamp(j.min, j.max)
+                (v + d).clamp(lo, hi)
             })
             .collect();
         if checker.is_valid(&a) && checker.is_valid(&b) {

@@ -13,9 +13,9 @@ fn configs(robot: &Robot, n: usize) -> Vec<Vec<Real>> {
     (0..n)
         .map(|_| {
             robot
-                .joints()
+                .limits()
                 .iter()
-                .map(|j| rng.random_range(j.min..=j.max))
+                .map(|&(lo, hi)| rng.random_range(lo..=hi))
                 .collect()
         })
         .collect()

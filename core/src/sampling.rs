@@ -158,9 +158,9 @@ pub fn random_valid<R: rand::Rng + ?Sized>(
     (0..max_draws).find_map(|_| {
         let q: Vec<Real> = checker
             .robot()
-            .joints()
+            .limits()
             .iter()
-            .map(|j| rng.random_range(j.min..=j.max))
+            .map(|&(lo, hi)| rng.random_range(lo..=hi))
             .collect();
         checker.is_valid(&q).then_some(q)
     })
@@ -175,18 +175,19 @@ fn draw_chunk(checker: &CollisionChecker, seed: u64, k: u64) -> (Vec<Real>, Vec<
     let mut configs = Vec::new();
     let mut points = Vec::new();
     let mut q = vec![0.0; dof];
+    let mut posture = crate::robot::body::Posture::new();
     for _ in 0..CHUNK {
-        for (v, j) in q.iter_mut().zip(robot.joints()) {
-            *v = if j.max > j.min {
-                rng.random_range(j.min..=j.max)
+        for (v, &(lo, hi)) in q.iter_mut().zip(robot.limits()) {
+            *v = if hi > lo {
+                rng.random_range(lo..=hi)
             } else {
-                j.min
+                lo
             };
         }
-        let frames = robot.origins(&q);
-        if checker.is_valid_origins(&frames) {
+        robot.pose_into(&q, &mut posture);
+        if checker.is_valid_posture(&posture) {
             configs.extend_from_slice(&q);
-            points.push(frames.end_effector().into());
+            points.push(posture.tip.into());
         }
     }
     (configs, points)

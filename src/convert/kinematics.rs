@@ -55,9 +55,26 @@ pub fn fk(req: &wire::FkRequest) -> Result<wire::FkResponse, Error> {
         })
         .collect();
     let e = robot.end_effector(&req.joints);
+    let links = match robot.urdf() {
+        Some(chain) => chain
+            .links()
+            .iter()
+            .zip(robot.link_poses(&req.joints))
+            .map(|(l, p)| {
+                let (t, q) = (p.translation.vector, p.rotation);
+                wire::LinkPose {
+                    name: l.name.clone(),
+                    origin: [t.x, t.y, t.z],
+                    rotation: [q.w, q.i, q.j, q.k],
+                }
+            })
+            .collect(),
+        None => Vec::new(),
+    };
     Ok(wire::FkResponse {
         position: [e.x, e.y, e.z],
         frames,
+        links,
     })
 }
 
@@ -170,12 +187,12 @@ fn seeds(robot: &core::robot::Robot, given: Option<&[f64]>) -> Result<Vec<Vec<f6
     Ok((0..IK_SEEDS)
         .map(|s| {
             robot
-                .joints()
+                .limits()
                 .iter()
                 .enumerate()
-                .map(|(j, jt)| {
+                .map(|(j, &(min, max))| {
                     let f = ((s * 5 + j * 3) % 8) as f64 / 8.0 + 1.0 / 16.0;
-                    jt.min + (jt.max - jt.min) * if s == 0 { 0.5 } else { f }
+                    min + (max - min) * if s == 0 { 0.5 } else { f }
                 })
                 .collect()
         })

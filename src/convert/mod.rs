@@ -27,7 +27,7 @@ pub use plan::{
 };
 pub use policy::{DEFAULT_TIMEOUT_MS, DEFAULT_WAIT_MS, MIN_STEP, estimated_table_bytes, within};
 pub use roadmap::{roadmap_export, stats};
-pub use scene::{SceneInput, accept, roadmap_params, robot, scene, scene_hashed};
+pub use scene::{SceneInput, accept, roadmap_params, robot, robot_info, scene, scene_hashed};
 pub use status::{scene_list, scene_status};
 
 /// `prefix.rest`, or `rest` for an empty prefix.

@@ -211,16 +211,17 @@ fn wire_params(p: &core::roadmap::RoadmapParams) -> wire::RoadmapParams {
 /// [`core::robot::Robot::new`] rejects.
 pub fn robot(r: &wire::Robot, at: &str) -> Result<core::robot::Robot, Error> {
     match r {
-        wire::Robot::Preset(name) => core::robot::Robot::preset(name).ok_or_else(|| {
+        wire::Robot::Preset(name) => core::robot::preset(name).ok_or_else(|| {
             Error::field(
                 ProblemCode::InvalidRobot,
                 at,
                 format!(
                     "unknown robot preset {name:?}; known presets: {}",
-                    core::robot::Robot::preset_names().join(", ")
+                    core::robot::preset::NAMES.join(", ")
                 ),
             )
         }),
+        wire::Robot::Urdf(u) => urdf_robot(u, at),
         wire::Robot::Dh(dh) => {
             let joints = dh
                 .joints
@@ -259,10 +260,117 @@ pub fn robot(r: &wire::Robot, at: &str) -> Result<core::robot::Robot, Error> {
                         join(at, &format!("joints[{joint}].min"))
                     }
                     RobotError::RadiusCount { .. } => join(at, "link_radius"),
+                    RobotError::MissingMesh { .. } | RobotError::TooManyShapes { .. } => {
+                        at.to_string()
+                    }
                 };
                 Error::field(ProblemCode::InvalidRobot, field, e.to_string())
             })
         }
+    }
+}
+
+/// Configurations sampled to find the self-collision pairs that always collide, for a
+/// URDF robot given without an SRDF (seeded: the same robot, the same pairs).
+const ALWAYS_COLLIDING_SAMPLES: usize = 1000;
+
+/// A URDF robot: the document parsed within the default [`core::robot::urdf::UrdfLimits`]
+/// (4 MiB, 256 links and joints, 4,096 collision elements), the chain selected, meshes
+/// decoded (base64) and read ([`core::robot::urdf::mesh`], their convex hulls), the SRDF's
+/// pairs disabled, or without one the pairs colliding in every sampled configuration.
+///
+/// # Errors
+/// `invalid_robot` naming the field: `robot.urdf.<element path>` for the document,
+/// `robot.srdf...`, `robot.base_link`, `robot.tip_link`, `robot.meshes["file"]` for a
+/// mesh that is missing, not base64, not STL/OBJ, or flat.
+fn urdf_robot(u: &wire::UrdfRobot, at: &str) -> Result<core::robot::Robot, Error> {
+    use base64::Engine as _;
+    use core::robot::urdf::{Geometry, UrdfError, UrdfModel, mesh, parse_srdf};
+    let invalid =
+        |field: String, message: String| Error::field(ProblemCode::InvalidRobot, field, message);
+    let urdf_error = |doc: &str, e: UrdfError| {
+        let field = match (&e, e.field()) {
+            (UrdfError::LinkNotFound { field, .. }, _) => join(at, field),
+            (_, Some(f)) => join(at, &format!("{doc}.{f}")),
+            (_, None) => join(at, doc),
+        };
+        invalid(field, e.to_string())
+    };
+    let model = UrdfModel::parse(&u.urdf).map_err(|e| urdf_error("urdf", e))?;
+    let chain = model
+        .select(u.base_link.as_deref(), u.tip_link.as_deref())
+        .map_err(|e| urdf_error("urdf", e))?;
+    let disabled = match &u.srdf {
+        Some(srdf) => parse_srdf(srdf, &model).map_err(|e| urdf_error("srdf", e))?,
+        None => Vec::new(),
+    };
+    let mut meshes = std::collections::BTreeMap::new();
+    for g in chain.geometries() {
+        let Geometry::Mesh { filename, .. } = &g.collision.geometry else {
+            continue;
+        };
+        if meshes.contains_key(filename) {
+            continue;
+        }
+        let link = &chain.links()[g.link].name;
+        let field = join(at, &format!("meshes[{filename:?}]"));
+        let Some(encoded) = u.meshes.get(filename) else {
+            return Err(invalid(
+                field,
+                format!(
+                    "link {link}: mesh file {filename:?} was not given: send its bytes, base64-encoded, in robot.meshes"
+                ),
+            ));
+        };
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(encoded.trim())
+            .map_err(|e| {
+                invalid(
+                    field.clone(),
+                    format!("link {link}: {filename:?} is not base64: {e}"),
+                )
+            })?;
+        let vertices = mesh::read_mesh(filename, &bytes, &mesh::MeshLimits::default())
+            .map_err(|e| invalid(field.clone(), format!("link {link}: {e}")))?;
+        let hull = mesh::convex_hull(&vertices, [1.0, 1.0, 1.0])
+            .map_err(|e| invalid(field.clone(), format!("link {link}: {filename:?}: {e}")))?;
+        let points: Vec<core::math::Point3> =
+            hull.into_iter().map(core::math::Point3::from).collect();
+        meshes.insert(filename.clone(), points);
+    }
+    let robot = core::robot::Robot::from_urdf(chain, &disabled, &meshes)
+        .map_err(|e| invalid(join(at, "urdf"), e.to_string()))?;
+    if u.srdf.is_some() {
+        return Ok(robot);
+    }
+    let always = core::collision::always_colliding(&robot, ALWAYS_COLLIDING_SAMPLES, 0);
+    if always.is_empty() {
+        return Ok(robot);
+    }
+    let body = robot.body().clone();
+    Ok(robot.without_pairs(|p| {
+        let (a, b) = (body.shapes()[p.a].link, body.shapes()[p.b].link);
+        always.binary_search(&(a.min(b), a.max(b))).is_ok()
+    }))
+}
+
+/// What the service made of `robot` (`robot` of scene status answers), with the link
+/// pairs left unchecked after sampling ([`core::robot::Robot::without_pairs`]) named.
+pub fn robot_info(robot: &core::robot::Robot) -> wire::RobotInfo {
+    let body = robot.body();
+    let names = body.link_names();
+    let checked = body.link_pairs();
+    let always = body
+        .dropped_link_pairs()
+        .iter()
+        .map(|&(a, b)| [names[a].clone(), names[b].clone()])
+        .collect();
+    wire::RobotInfo {
+        joint_names: robot.joint_names(),
+        tip_link: robot.urdf().map(|c| c.links()[c.tip()].name.clone()),
+        collision_shapes: body.shapes().len(),
+        self_collision_pairs: checked.len(),
+        always_colliding: always,
     }
 }
 

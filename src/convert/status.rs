@@ -18,6 +18,7 @@ pub fn scene_status(id: &str, lookup: Lookup) -> SceneStatus {
         status,
         stats,
         error,
+        robot: None,
         scene: None,
     }
 }

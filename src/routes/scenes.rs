@@ -38,13 +38,17 @@ pub(super) async fn create(
         state.config().cache_bytes,
     )?;
     let id = input.scene.hash().id();
+    let robot = convert::robot_info(input.scene.robot());
     // The answer leaves the definition out: the client has just sent it, and a scene
     // (a mesh, a long DH table) can be large.
     let lookup = match state.scenes().lookup(&id).await? {
         Some((l @ (Lookup::Ready(_) | Lookup::Building), _)) => l,
         Some((Lookup::Failed(_), _)) | None => state.scenes().ensure(input)?,
     };
-    let status = convert::scene_status(&id, lookup);
+    let status = SceneStatus {
+        robot: Some(robot),
+        ..convert::scene_status(&id, lookup)
+    };
     let code = match status.status {
         armplan_api::BuildState::Building => StatusCode::ACCEPTED,
         _ => StatusCode::OK,
@@ -65,6 +69,11 @@ pub(super) async fn status(
     let id = scene_id(path)?;
     match state.scenes().lookup(&id).await? {
         Some((l, scene)) => Ok(Json(SceneStatus {
+            // The robot as this service reads it (a stored scene's robot was valid when
+            // it was prepared; were it not now, the answer just leaves `robot` out).
+            robot: convert::robot(&scene.robot, "robot")
+                .ok()
+                .map(|r| convert::robot_info(&r)),
             scene: Some(Scene::clone(&scene)),
             ..convert::scene_status(&id, l)
         })),

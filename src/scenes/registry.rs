@@ -328,6 +328,14 @@ pub fn definition_bytes(scene: &wire::Scene) -> u64 {
     use std::mem::size_of;
     let robot = match &scene.robot {
         wire::Robot::Preset(name) => name.len(),
+        wire::Robot::Urdf(u) => {
+            u.urdf.len()
+                + u.srdf.as_ref().map_or(0, String::len)
+                + u.meshes
+                    .iter()
+                    .map(|(k, v)| k.len() + v.len())
+                    .sum::<usize>()
+        }
         wire::Robot::Dh(dh) => {
             dh.joints.len() * size_of::<wire::DhJoint>()
                 + match &dh.link_radius {

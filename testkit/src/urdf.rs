@@ -29,8 +29,9 @@
 //!
 //! # Self-collision pairs ([`UrdfArm::pairs`])
 //! Two robot links, both with collision geometry, are checked unless (a) no movable
-//! joint lies on the tree path between them (rigidly attached), (b) one is the other's
-//! parent link, (c) the SRDF disables the pair, or (d) the pair was disabled later by
+//! joint lies on the tree path between them (rigidly attached), (b) exactly one does
+//! (adjacent, counting links fixed to a link as part of it, as MoveIt does), (c) the
+//! SRDF disables the pair, or (d) the pair was disabled later by
 //! [`UrdfArm::disable_pairs`].
 //!
 //! # Distances ([`shape_distance`])
@@ -684,7 +685,8 @@ impl UrdfArm {
         Ok(arm)
     }
 
-    /// Pairs by rules (a) and (b) of the module doc, among links with geometry.
+    /// Pairs by rules (a) and (b) of the module doc (at least two movable joints on the
+    /// tree path between the links), among links with geometry.
     fn derive_pairs(&self) -> Vec<(usize, usize)> {
         let n = self.links.len();
         let ancestors = |mut l: usize| {
@@ -702,20 +704,17 @@ impl UrdfArm {
                 if a.collisions.is_empty() || b.collisions.is_empty() {
                     continue;
                 }
-                if a.parent == Some(j) || b.parent == Some(i) {
-                    continue;
-                }
                 let (pa, pb) = (ancestors(i), ancestors(j));
                 let lca = pa.iter().find(|x| pb.contains(x)).copied().unwrap_or(0);
-                // A movable joint on the path: a link strictly below the common ancestor,
-                // on either side, hangs off its parent by a chain joint.
+                // Movable joints on the tree path: links strictly below the common
+                // ancestor, on either side, that hang off their parent by a chain joint.
                 let below = |path: &[usize]| {
                     path.iter()
                         .take_while(|&&x| x != lca)
-                        .any(|&x| self.links[x].joint.is_some())
+                        .filter(|&&x| self.links[x].joint.is_some())
+                        .count()
                 };
-                let moving = below(&pa) || below(&pb);
-                if moving {
+                if below(&pa) + below(&pb) >= 2 {
                     out.push((i, j));
                 }
             }

@@ -17,3 +17,4 @@ mod lifecycle;
 mod limits;
 mod regression;
 mod routes;
+mod urdf;

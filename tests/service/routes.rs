@@ -284,13 +284,13 @@ async fn table_path_queries_answer_as_the_core_does_inline_or_on_the_pool() {
     let mut random = || loop {
         let q: Vec<f64> = checker
             .robot()
-            .joints()
+            .limits()
             .iter()
-            .map(|j| {
+            .map(|&(min, max)| {
                 x ^= x << 13;
                 x ^= x >> 7;
                 x ^= x << 17;
-                j.min + (j.max - j.min) * ((x >> 11) as f64 / (1u64 << 53) as f64)
+                min + (max - min) * ((x >> 11) as f64 / (1u64 << 53) as f64)
             })
             .collect();
         if checker.is_valid(&q) {

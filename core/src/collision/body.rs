@@ -34,6 +34,8 @@ pub(crate) enum Geometry {
 pub(crate) struct Body {
     pub geometry: Geometry,
     pub aabb: Option<Aabb>,
+    /// The body as a parry3d shape with its pose, for queries against solid robot shapes.
+    pub solid: (Isometry3, SharedShape),
 }
 
 /// Why an obstacle could not be turned into a collision body.
@@ -122,7 +124,33 @@ impl Body {
         if let Geometry::Shape { pose, shape } = &geometry {
             check_supported(pose, shape.as_ref(), o.kind())?;
         }
-        Ok(Body { geometry, aabb })
+        let solid = match &geometry {
+            Geometry::Ball { center, radius } => (
+                Isometry3::translation(center.x, center.y, center.z),
+                SharedShape::ball(*radius),
+            ),
+            Geometry::HalfSpace { normal, offset } => {
+                // parry's half-space is {x : n . x <= 0} in its frame: shift by offset.
+                let t = normal * *offset;
+                (
+                    Isometry3::translation(t.x, t.y, t.z),
+                    SharedShape::halfspace(nalgebra::Unit::new_normalize(*normal)),
+                )
+            }
+            Geometry::Cuboid { half, pose, .. } => {
+                (*pose, SharedShape::cuboid(half.x, half.y, half.z))
+            }
+            Geometry::Capsule { a, b, radius } => (
+                Isometry3::identity(),
+                SharedShape::new(Capsule::new(*a, *b, *radius)),
+            ),
+            Geometry::Shape { pose, shape } => (*pose, shape.clone()),
+        };
+        Ok(Body {
+            geometry,
+            aabb,
+            solid,
+        })
     }
 
     /// A lower bound on the distance from segment `a`-`b` (whose AABB is `seg`) to this
@@ -170,6 +198,14 @@ impl Body {
                     .unwrap_or(0.0)
             }
         }
+    }
+
+    /// Exact distance from a solid robot shape at `pose` to the body (0 when they
+    /// intersect; 0 too where parry3d has no query for the pair, which is conservative).
+    #[inline]
+    pub fn solid_distance(&self, pose: &Isometry3, shape: &dyn Shape) -> Real {
+        let (bp, bs) = &self.solid;
+        parry3d::query::distance(pose, shape, bp, bs.as_ref()).unwrap_or(0.0)
     }
 
     /// Whether segment `a`-`b` comes within `radius` of the body.

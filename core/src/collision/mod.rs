@@ -1,11 +1,15 @@
 //! Collision: is a configuration valid, how far is the arm from the obstacles, and is a
 //! motion valid, certified. The only module that names parry3d types.
 //!
-//! The arm is the robot's chain of capsules (see [`crate::robot`]); obstacles are
-//! [`Obstacle`]s of [`crate::geometry`], converted once into parry3d shapes (or analytic balls and
-//! half-spaces). A configuration is *valid* when every capsule, inflated by the safety
-//! `margin`, stays clear of every obstacle. Self-collision is not modelled (as in the
-//! paper); joint limits are the caller's concern ([`crate::robot::Robot::check_joints`]).
+//! The arm is the robot's collision shapes ([`crate::robot::body`]: a DH robot's chain of
+//! capsules, a URDF robot's spheres, boxes, cylinders and hulls on its links); obstacles
+//! are [`Obstacle`]s of [`crate::geometry`], converted once into parry3d shapes (or
+//! analytic balls and half-spaces). A configuration is *valid* when every shape, inflated
+//! by the safety `margin`, stays clear of every obstacle, and every self-collision pair of
+//! the robot ([`crate::robot::SelfPair`]; none for a DH robot) is apart (no margin: the
+//! links' own geometry is the model). Joint limits are the caller's concern
+//! ([`crate::robot::Robot::check_joints`]). Capsules and balls take analytic distance
+//! paths; solids go through parry3d's queries.
 //!
 //! # Broad phase
 //! Every segment is first tested against each obstacle's world AABB; only overlapping
@@ -19,10 +23,12 @@ pub mod motion;
 pub use motion::MotionStats;
 
 use crate::geometry::{Obstacle, ObstacleError};
-use crate::math::{MAX_DOF, Point3, Real};
-use crate::robot::Robot;
-use crate::robot::fk::Origins;
-use body::{Body, segment_aabb};
+use crate::math::{Isometry3, Real, Vector3};
+use crate::robot::body::Posture;
+use crate::robot::{Robot, SelfPair, Shape, ShapeGeometry};
+use body::{Body, segment_aabb, segment_segment_distance};
+use parry3d::shape::SharedShape;
+use std::cell::RefCell;
 
 /// Version of the collision model: what [`CollisionChecker`] answers for a configuration
 /// or motion (the arm's capsules, the obstacle bodies, the distance and certification
@@ -72,18 +78,43 @@ pub struct CollisionChecker {
     robot: Robot,
     bodies: Vec<Body>,
     margin: Real,
-    /// Segment radius plus margin, per segment.
-    inflated: [Real; MAX_DOF],
+    /// Per robot shape: a capsule's radius plus the margin (the margin alone for solids).
+    inflated: Vec<Real>,
+    /// Per robot shape: its parry3d form (`None` for capsules, which take the analytic
+    /// path) and its AABB in its own frame.
+    solids: Vec<Option<Solid>>,
+}
+
+/// A robot shape in parry3d's form: the shape and its pose in the robot shape's frame.
+#[derive(Clone)]
+struct Solid {
+    shape: SharedShape,
+    local: Isometry3,
 }
 
 impl std::fmt::Debug for CollisionChecker {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("CollisionChecker")
             .field("dof", &self.robot.dof())
+            .field("shapes", &self.inflated.len())
+            .field("self_pairs", &self.robot.body().pairs().len())
             .field("obstacles", &self.bodies.len())
             .field("margin", &self.margin)
             .finish()
     }
+}
+
+thread_local! {
+    /// A posture reused by the state checks of this thread (no allocation per check).
+    static POSTURE: RefCell<Posture> = RefCell::new(Posture::new());
+}
+
+/// Runs `f` with this thread's scratch posture (a fresh one if it is in use).
+fn with_posture<R>(f: impl FnOnce(&mut Posture) -> R) -> R {
+    POSTURE.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut p) => f(&mut p),
+        Err(_) => f(&mut Posture::new()),
+    })
 }
 
 impl CollisionChecker {
@@ -144,15 +175,15 @@ impl CollisionChecker {
             })?;
             bodies.push(body);
         }
-        let mut inflated = [0.0; MAX_DOF];
-        for (i, v) in inflated.iter_mut().enumerate().take(robot.dof()) {
-            *v = robot.link_radius(i) + margin;
-        }
+        let shapes = robot.body().shapes();
+        let inflated = shapes.iter().map(|s| s.radius() + margin).collect();
+        let solids = shapes.iter().map(solid_of).collect();
         Ok(Self {
             robot,
             bodies,
             margin,
             inflated,
+            solids,
         })
     }
 
@@ -171,50 +202,86 @@ impl CollisionChecker {
         self.bodies.len()
     }
 
-    /// Whether configuration `q` is collision-free (margin included).
+    /// Whether configuration `q` is collision-free (margin included) and free of
+    /// self-collision.
     ///
     /// # Complexity
-    /// One FK, then `dof x obstacles` AABB tests and an exact test per overlapping pair.
+    /// One FK, then `shapes x obstacles` AABB tests and an exact test per overlapping pair,
+    /// then one exact distance per self-collision pair.
     pub fn is_valid(&self, q: &[Real]) -> bool {
-        self.is_valid_origins(&self.robot.origins(q))
+        with_posture(|p| {
+            self.robot.pose_into(q, p);
+            self.is_valid_posture(p)
+        })
     }
 
-    /// As [`Self::is_valid`] for precomputed frame origins.
-    pub fn is_valid_origins(&self, frames: &Origins) -> bool {
-        for i in 0..self.robot.dof() {
-            let (a, b) = (frames.origin(i), frames.origin(i + 1));
-            let r = self.inflated[i];
-            let seg = segment_aabb(&a, &b, r);
-            for body in &self.bodies {
-                if body.aabb_distance(&seg) > 0.0 {
-                    continue;
+    /// As [`Self::is_valid`] for a posture already computed ([`Robot::pose_into`]).
+    pub fn is_valid_posture(&self, p: &Posture) -> bool {
+        for s in 0..self.inflated.len() {
+            let r = self.inflated[s];
+            match &self.solids[s] {
+                None => {
+                    let (a, b) = (p.a[s], p.b[s]);
+                    let seg = segment_aabb(&a, &b, r);
+                    for body in &self.bodies {
+                        if body.aabb_distance(&seg) > 0.0 {
+                            continue;
+                        }
+                        if body.within(&a, &b, r) {
+                            return false;
+                        }
+                    }
                 }
-                if body.within(&a, &b, r) {
-                    return false;
+                Some(solid) => {
+                    let pose = p.pose[s] * solid.local;
+                    let aabb = solid.shape.compute_aabb(&pose);
+                    for body in &self.bodies {
+                        if body.aabb_distance(&aabb) > r {
+                            continue;
+                        }
+                        if body.solid_distance(&pose, solid.shape.as_ref()) <= r {
+                            return false;
+                        }
+                    }
                 }
             }
         }
-        true
+        self.robot
+            .body()
+            .pairs()
+            .iter()
+            .all(|pair| self.pair_distance(p, pair) > 0.0)
     }
 
-    /// The clearance of configuration `q`: the smallest distance from any capsule to any
-    /// obstacle, minus the margin. Positive means valid; `<= 0` means in collision or
-    /// within the margin. `Real::INFINITY` with no obstacles.
+    /// The clearance of configuration `q`: the smallest distance from any robot shape to
+    /// any obstacle, minus the margin, and between any self-collision pair. Positive means
+    /// valid; `<= 0` means in collision or within the margin. `Real::INFINITY` with no
+    /// obstacles and no pairs.
     pub fn clearance(&self, q: &[Real]) -> Real {
-        let frames = self.robot.origins(q);
-        let mut out = [0.0; MAX_DOF];
-        self.segment_clearances(&frames, &[Real::INFINITY; MAX_DOF], &mut out)
+        with_posture(|p| {
+            self.robot.pose_into(q, p);
+            let n = self.inflated.len();
+            let mut out = vec![0.0; n];
+            let world = self.shape_clearances(p, &vec![Real::INFINITY; n], &mut out);
+            self.robot
+                .body()
+                .pairs()
+                .iter()
+                .map(|pair| self.pair_distance(p, pair))
+                .fold(world, Real::min)
+        })
     }
 
-    /// Per-segment clearances for the frame origins `frames`, each capped at `cap[i]` (an obstacle that
-    /// cannot come closer than `cap[i]` is not queried exactly), written to `out[i]`.
-    /// Returns the minimum. Stops early (returning that non-positive value) at the first
-    /// segment in collision.
-    pub fn segment_clearances(&self, frames: &Origins, cap: &[Real], out: &mut [Real]) -> Real {
+    /// Per-shape clearances to the obstacles for the posture `p`, each capped at `cap[s]`
+    /// (an obstacle that cannot come closer than `cap[s]` is not queried exactly), written
+    /// to `out[s]`. Returns the minimum. Stops early (returning that non-positive value)
+    /// at the first shape in collision. Self-collision is not included (see
+    /// [`Self::pair_distance`]).
+    pub fn shape_clearances(&self, p: &Posture, cap: &[Real], out: &mut [Real]) -> Real {
         let mut min = Real::INFINITY;
-        for i in 0..self.robot.dof() {
-            let c = self.segment_clearance(frames.origin(i), frames.origin(i + 1), i, cap[i]);
-            out[i] = c;
+        for s in 0..self.inflated.len() {
+            let c = self.shape_clearance(p, s, cap[s]);
+            out[s] = c;
             min = min.min(c);
             if c <= 0.0 {
                 break;
@@ -223,23 +290,178 @@ impl CollisionChecker {
         min
     }
 
-    fn segment_clearance(&self, a: Point3, b: Point3, i: usize, cap: Real) -> Real {
-        let r = self.inflated[i];
-        let seg = segment_aabb(&a, &b, 0.0);
+    fn shape_clearance(&self, p: &Posture, s: usize, cap: Real) -> Real {
+        let r = self.inflated[s];
         let mut best = cap;
-        for body in &self.bodies {
-            if body.aabb_distance(&seg) - r >= best {
-                continue;
+        match &self.solids[s] {
+            None => {
+                let (a, b) = (p.a[s], p.b[s]);
+                let seg = segment_aabb(&a, &b, 0.0);
+                for body in &self.bodies {
+                    if body.aabb_distance(&seg) - r >= best {
+                        continue;
+                    }
+                    let d = body.distance(&a, &b) - r;
+                    if d < best {
+                        best = d;
+                        if best <= 0.0 {
+                            return best;
+                        }
+                    }
+                }
             }
-            let d = body.distance(&a, &b) - r;
-            if d < best {
-                best = d;
-                if best <= 0.0 {
-                    return best;
+            Some(solid) => {
+                let pose = p.pose[s] * solid.local;
+                let aabb = solid.shape.compute_aabb(&pose);
+                for body in &self.bodies {
+                    if body.aabb_distance(&aabb) - r >= best {
+                        continue;
+                    }
+                    let d = body.solid_distance(&pose, solid.shape.as_ref()) - r;
+                    if d < best {
+                        best = d;
+                        if best <= 0.0 {
+                            return best;
+                        }
+                    }
                 }
             }
         }
         best
+    }
+
+    /// The distance between the two shapes of a self-collision pair in posture `p` (no
+    /// margin): `<= 0` when they touch.
+    pub fn pair_distance(&self, p: &Posture, pair: &SelfPair) -> Real {
+        let (a, b) = (pair.a, pair.b);
+        match (&self.solids[a], &self.solids[b]) {
+            (None, None) => {
+                let shapes = self.robot.body().shapes();
+                let core = if p.a[a] == p.b[a] && p.a[b] == p.b[b] {
+                    (p.a[a] - p.a[b]).norm() // two balls: the common case
+                } else {
+                    segment_segment_distance(&p.a[a], &p.b[a], &p.a[b], &p.b[b])
+                };
+                core - shapes[a].radius() - shapes[b].radius()
+            }
+            _ => {
+                let (pa, sa) = self.parry_shape(p, a);
+                let (pb, sb) = self.parry_shape(p, b);
+                parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref()).unwrap_or(0.0)
+            }
+        }
+    }
+
+    /// Shape `s` of the robot as a parry3d shape with its world pose.
+    fn parry_shape(&self, p: &Posture, s: usize) -> (Isometry3, SharedShape) {
+        match &self.solids[s] {
+            Some(solid) => (p.pose[s] * solid.local, solid.shape.clone()),
+            None => {
+                let r = self.robot.body().shapes()[s].radius();
+                (
+                    Isometry3::identity(),
+                    SharedShape::new(parry3d::shape::Capsule::new(p.a[s], p.b[s], r)),
+                )
+            }
+        }
+    }
+}
+
+/// The link pairs of `robot`'s self-collision pairs that collide in every one of
+/// `samples` configurations drawn uniformly within the limits (seeded: the same robot
+/// gives the same answer): pairs whose geometry overlaps by construction (a housing
+/// around the next joint), which the MoveIt Setup Assistant also disables. Link indices,
+/// `(low, high)`, sorted. Used for URDF robots given without an SRDF.
+///
+/// # Complexity
+/// `O(samples * (FK + pairs))`.
+pub fn always_colliding(robot: &Robot, samples: usize, seed: u64) -> Vec<(usize, usize)> {
+    use rand::{RngExt, SeedableRng};
+    let body = robot.body();
+    let links = body.link_pairs();
+    if links.is_empty() || samples == 0 {
+        return Vec::new();
+    }
+    let checker = match CollisionChecker::from_canonical(robot.clone(), &[], 0.0) {
+        Ok(c) => c,
+        Err(_) => return Vec::new(),
+    };
+    let mut always = vec![true; links.len()];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut posture = Posture::new();
+    let mut q = vec![0.0; robot.dof()];
+    for _ in 0..samples {
+        for (v, &(lo, hi)) in q.iter_mut().zip(robot.limits()) {
+            *v = if hi > lo {
+                rng.random_range(lo..=hi)
+            } else {
+                lo
+            };
+        }
+        robot.pose_into(&q, &mut posture);
+        let mut hit = vec![false; links.len()];
+        for pair in body.pairs() {
+            let (a, b) = (body.shapes()[pair.a].link, body.shapes()[pair.b].link);
+            let key = (a.min(b), a.max(b));
+            if let Ok(k) = links.binary_search(&key)
+                && always[k]
+                && !hit[k]
+                && checker.pair_distance(&posture, pair) <= 0.0
+            {
+                hit[k] = true;
+            }
+        }
+        for (a, h) in always.iter_mut().zip(&hit) {
+            *a &= *h;
+        }
+        if !always.iter().any(|&a| a) {
+            return Vec::new();
+        }
+    }
+    links
+        .into_iter()
+        .zip(always)
+        .filter_map(|(l, a)| a.then_some(l))
+        .collect()
+}
+
+/// The parry3d form of a solid robot shape (`None` for capsules). A hull that parry3d
+/// cannot build (the robot's constructor checks mesh volumes first) becomes its points'
+/// bounding box: larger, so still conservative.
+fn solid_of(s: &Shape) -> Option<Solid> {
+    let plain = |shape| Solid {
+        shape,
+        local: Isometry3::identity(),
+    };
+    match &s.geometry {
+        ShapeGeometry::Capsule { .. } => None,
+        ShapeGeometry::Cuboid { half } => Some(plain(SharedShape::cuboid(half.x, half.y, half.z))),
+        ShapeGeometry::Cylinder {
+            radius,
+            half_height,
+        } => {
+            // parry's cylinder runs along local y; ours along local z.
+            let to_z = crate::math::UnitQuaternion::from_axis_angle(
+                &Vector3::x_axis(),
+                std::f64::consts::FRAC_PI_2,
+            );
+            Some(Solid {
+                shape: SharedShape::cylinder(*half_height, *radius),
+                local: Isometry3::from_parts(Vector3::zeros().into(), to_z),
+            })
+        }
+        ShapeGeometry::Hull { points } => Some(match SharedShape::convex_hull(points) {
+            Some(h) => plain(h),
+            None => {
+                let aabb = parry3d::bounding_volume::Aabb::from_points_ref(points);
+                let c = aabb.center();
+                let h = aabb.half_extents();
+                Solid {
+                    shape: SharedShape::cuboid(h.x, h.y, h.z),
+                    local: Isometry3::translation(c.x, c.y, c.z),
+                }
+            }
+        }),
     }
 }
 
@@ -247,6 +469,7 @@ impl CollisionChecker {
 mod tests {
     use super::*;
     use crate::geometry::IDENTITY_ROTATION;
+    use crate::math::Point3;
 
     fn boxed(center: [Real; 3], size: [Real; 3]) -> Obstacle {
         Obstacle::Box {

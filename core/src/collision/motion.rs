@@ -1,11 +1,14 @@
 //! Certified motion validity (docs/design.md, Corrections to the paper).
 //!
 //! The motion from `q_a` to `q_b` is the linear joint interpolation `q(s) = q_a + s dq`,
-//! `s` in `[0, 1]`. Along it, a point of segment `i` moves at most
+//! `s` in `[0, 1]`. Along it, a point of shape `i` moves at most
 //! `D_i = sum_j |dq_j| reach(j, i)` (see [`Robot::reach`](crate::robot::Robot::reach)), so
-//! from a configuration where segment `i` has clearance `c_i > 0` it cannot touch anything
-//! for `|s' - s| < c_i / D_i`. Each evaluated configuration therefore certifies a free
-//! interval of radius `rho(s) = min_i c_i / D_i` around itself. The check evaluates both
+//! from a configuration where shape `i` has clearance `c_i > 0` it cannot touch anything
+//! for `|s' - s| < c_i / D_i`. A self-collision pair `(a, b)` at distance `d_k > 0`
+//! likewise stays apart for `|s' - s| < d_k / P_k`, `P_k` summing `|dq_j| reach(j, b)`
+//! over only the joints between the two shapes (those before both move them together).
+//! Each evaluated configuration therefore certifies a free interval of radius
+//! `rho(s) = min(min_i c_i / D_i, min_k d_k / P_k)` around itself. The check evaluates both
 //! ends; while an interval `[a, b]` is not covered (`rho(a) + rho(b) < b - a`) it evaluates
 //! the middle of the uncovered gap and splits there. Any evaluation with `c_i <= 0` is a
 //! collision; a gap narrower than [`MIN_GAP`] of the motion (a near-tangent contact) is
@@ -19,6 +22,7 @@
 use super::CollisionChecker;
 use crate::math::{MAX_DOF, Real};
 use crate::robot::Joints;
+use crate::robot::body::Posture;
 
 /// Gaps narrower than this fraction of the motion are treated as collisions.
 pub const MIN_GAP: Real = 1e-9;
@@ -51,31 +55,49 @@ impl CollisionChecker {
     /// As [`Self::check_motion`], also reporting the evaluations made.
     pub fn check_motion_with_stats(&self, qa: &[Real], qb: &[Real]) -> (bool, MotionStats) {
         let n = self.robot.dof();
+        let body = self.robot.body();
+        let shapes = body.shapes().len();
+        let pairs = body.pairs();
         let mut stats = MotionStats::default();
-        let mut bound = [0.0; MAX_DOF];
-        for (i, b) in bound.iter_mut().enumerate().take(n) {
-            *b = (0..n)
-                .map(|j| (qb[j] - qa[j]).abs() * self.robot.reach(j, i))
-                .sum();
-        }
+        let dq: [Real; MAX_DOF] =
+            std::array::from_fn(|j| if j < n { (qb[j] - qa[j]).abs() } else { 0.0 });
+        // bound[s]: how far any point of shape s can move over the whole motion.
+        let bound: Vec<Real> = (0..shapes)
+            .map(|s| (0..n).map(|j| dq[j] * body.reach(j, s)).sum())
+            .collect();
+        // pair_bound[k]: how much the distance of pair k can shrink over the motion.
+        let pair_bound: Vec<Real> = pairs
+            .iter()
+            .map(|p| (p.first..p.last).map(|j| dq[j] * body.reach(j, p.b)).sum())
+            .collect();
+        // Clearance beyond the whole motion's displacement is of no use: cap there.
+        let cap: Vec<Real> = bound.iter().map(|b| b * 1.000_001 + 1e-12).collect();
         let mut q = Joints::from_slice(qa);
-        let mut clear = [0.0; MAX_DOF];
+        let mut clear = vec![0.0; shapes];
+        let mut posture = Posture::new();
         // Free radius (in s) around q(s), or None when q(s) is in collision.
         let mut radius_at = |s: Real, stats: &mut MotionStats| -> Option<Real> {
             for j in 0..n {
                 q[j] = qa[j] + s * (qb[j] - qa[j]);
             }
             stats.evaluations += 1;
-            let frames = self.robot.origins(&q);
-            // Clearance beyond the whole motion's displacement is of no use: cap there.
-            let cap: [Real; MAX_DOF] = std::array::from_fn(|i| bound[i] * 1.000_001 + 1e-12);
-            if self.segment_clearances(&frames, &cap, &mut clear) <= 0.0 {
+            self.robot.pose_into(&q, &mut posture);
+            if self.shape_clearances(&posture, &cap, &mut clear) <= 0.0 {
                 return None;
             }
             let mut rho = Real::INFINITY;
-            for i in 0..n {
-                if bound[i] > 0.0 {
-                    rho = rho.min(clear[i] / bound[i]);
+            for (c, b) in clear.iter().zip(&bound) {
+                if *b > 0.0 {
+                    rho = rho.min(c / b);
+                }
+            }
+            for (pair, b) in pairs.iter().zip(&pair_bound) {
+                let d = self.pair_distance(&posture, pair);
+                if d <= 0.0 {
+                    return None;
+                }
+                if *b > 0.0 {
+                    rho = rho.min(d / b);
                 }
             }
             Some(rho)

@@ -7,7 +7,7 @@ use super::outcome::EndpointError;
 use super::{Endpoint, Prepared};
 use crate::defaults::{ENDPOINT_PHI_GRID, NULL_MOTION_TOLERANCE};
 use crate::geometry::MAX_COORDINATE;
-use crate::math::{Point3, Real, wrap_angle};
+use crate::math::{Point3, wrap_angle};
 use crate::robot::ik::{Constraints, IkError};
 use crate::robot::{Joints, joint_distance};
 
@@ -137,11 +137,7 @@ pub(super) fn resolve(prep: &Prepared, e: &Endpoint, k: usize) -> Result<Resolve
             // solver, so made only when asked for): the nearest nodes' configurations and
             // the middle of the limits.
             let seeds = std::iter::once(()).flat_map(|()| {
-                let mid: Vec<Real> = robot
-                    .joints()
-                    .iter()
-                    .map(|j| 0.5 * (j.min + j.max))
-                    .collect();
+                let mid = robot.mid_limits();
                 nearby_points(prep, &p, 4)
                     .into_iter()
                     .flat_map(|pt| prep.nodes_of_point(pt))

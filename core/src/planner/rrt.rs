@@ -107,11 +107,11 @@ pub(super) fn connect(
                 motion_checks: checks,
             };
         }
-        for (v, j) in q_rand.iter_mut().zip(robot.joints()) {
-            *v = if j.max > j.min {
-                rng.random_range(j.min..=j.max)
+        for (v, &(lo, hi)) in q_rand.iter_mut().zip(robot.limits()) {
+            *v = if hi > lo {
+                rng.random_range(lo..=hi)
             } else {
-                j.min
+                lo
             };
         }
         let (first, second) = if it % 2 == 0 { (0, 1) } else { (1, 0) };

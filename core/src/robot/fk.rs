@@ -1,17 +1,25 @@
-//! Forward kinematics: joint vector to link frames, generic over the DH table.
+//! Forward kinematics: joint vector to joint frames and the end effector, for DH tables
+//! and URDF chains.
 //!
-//! Frame `0` is the world (base) frame; frame `k` (`1..=dof`) is the pose after the first
-//! `k` link transforms. Everything here is allocation-free: [`Frames`] lives on the stack.
+//! Frame `0` is the world (base) frame. For a DH robot frame `k` (`1..=dof`) is the pose
+//! after the first `k` link transforms; for a URDF robot it is the frame of the link that
+//! movable joint `k - 1` drives (its axis passes through that frame's origin). The end
+//! effector is the last DH frame, or the URDF tip link (which may hang below the last
+//! joint's link by fixed joints). Everything here is allocation-free: [`Frames`] lives on
+//! the stack.
 
-use super::{Convention, Robot};
+use super::{Convention, Dh, Model, Robot};
 use crate::math::{MAX_DOF, Matrix3, Point3, Real, Vector3};
 
-/// All link frames of one configuration: `dof + 1` rotations and origins.
+/// The joint frames of one configuration: `dof + 1` rotations and origins, and the end
+/// effector's pose.
 #[derive(Clone, Copy, Debug)]
 pub struct Frames {
     len: usize,
     rot: [Matrix3; MAX_DOF + 1],
     pos: [Vector3; MAX_DOF + 1],
+    tip_rot: Matrix3,
+    tip_pos: Vector3,
 }
 
 impl Frames {
@@ -20,7 +28,14 @@ impl Frames {
             len: 1,
             rot: [Matrix3::identity(); MAX_DOF + 1],
             pos: [Vector3::zeros(); MAX_DOF + 1],
+            tip_rot: Matrix3::identity(),
+            tip_pos: Vector3::zeros(),
         }
+    }
+
+    /// The end effector's rotation (columns are its axes in world coordinates).
+    pub fn tip_rotation(&self) -> &Matrix3 {
+        &self.tip_rot
     }
 
     /// Number of frames (`dof + 1`).
@@ -43,9 +58,9 @@ impl Frames {
         &self.rot[k]
     }
 
-    /// The end-effector point: the origin of the last frame.
+    /// The end-effector point: the origin of the last DH frame, or of the URDF tip link.
     pub fn end_effector(&self) -> Point3 {
-        self.origin(self.len - 1)
+        Point3::from(self.tip_pos)
     }
 
     /// The pose of frame `k` as an isometry.
@@ -89,7 +104,7 @@ impl Origins {
     }
 }
 
-impl Robot {
+impl Dh {
     /// The local transform of joint `i` at joint value `qi`: rotation and translation of
     /// frame `i + 1` in frame `i`.
     #[inline]
@@ -131,8 +146,8 @@ impl Robot {
     /// # Complexity
     /// `O(dof)`, like [`Robot::fk`], without storing rotations.
     pub fn origins(&self, q: &[Real]) -> Origins {
-        debug_assert_eq!(q.len(), self.dof());
-        let n = self.dof();
+        let n = self.joints.len();
+        debug_assert_eq!(q.len(), n);
         let mut out = Origins {
             len: n + 1,
             p: [Point3::origin(); MAX_DOF + 1],
@@ -151,12 +166,55 @@ impl Robot {
         out
     }
 
-    /// All link frames for configuration `q`.
+    fn fk_into(&self, q: &[Real], out: &mut Frames) {
+        let n = self.joints.len();
+        debug_assert_eq!(q.len(), n);
+        out.len = n + 1;
+        out.rot[0] = Matrix3::identity();
+        out.pos[0] = Vector3::zeros();
+        for (i, &qi) in q.iter().enumerate().take(n) {
+            let (local_rot, local_pos) = self.local_transform(i, qi);
+            let prev_rot = out.rot[i];
+            out.pos[i + 1] = out.pos[i] + prev_rot * local_pos;
+            out.rot[i + 1] = prev_rot * local_rot;
+        }
+        out.tip_rot = out.rot[n];
+        out.tip_pos = out.pos[n];
+    }
+}
+
+impl Robot {
+    /// The frame origins for `q`: a DH robot's `dof + 1` frame origins; for a URDF robot
+    /// the base, the origins of the links the movable joints drive, and last the tip link's
+    /// origin in place of the last joint's link.
+    ///
+    /// # Complexity
+    /// `O(dof)` for a DH robot, `O(links)` for a URDF robot.
+    pub fn origins(&self, q: &[Real]) -> Origins {
+        match &self.model {
+            Model::Dh(dh) => dh.origins(q),
+            Model::Tree(_) => {
+                let f = self.fk(q);
+                let mut out = Origins {
+                    len: f.len,
+                    p: [Point3::origin(); MAX_DOF + 1],
+                };
+                for k in 0..f.len {
+                    out.p[k] = f.origin(k);
+                }
+                out.p[f.len - 1] = f.end_effector();
+                out
+            }
+        }
+    }
+
+    /// The joint frames for configuration `q` (see the [module documentation](self)).
     ///
     /// `q` must have `dof` entries (not checked against limits: FK is defined everywhere).
     ///
     /// # Complexity
-    /// `O(dof)`: one `sin_cos` and one 3x3 product per joint.
+    /// `O(dof)` for a DH robot (one `sin_cos` and one 3x3 product per joint), `O(links)`
+    /// for a URDF robot.
     ///
     /// ```
     /// use armplan_core::robot::Robot;
@@ -173,40 +231,64 @@ impl Robot {
 
     /// As [`Robot::fk`], writing into `out`.
     pub fn fk_into(&self, q: &[Real], out: &mut Frames) {
-        debug_assert_eq!(q.len(), self.dof());
-        let n = self.dof();
-        out.len = n + 1;
-        out.rot[0] = Matrix3::identity();
-        out.pos[0] = Vector3::zeros();
-        for (i, &qi) in q.iter().enumerate().take(n) {
-            let (local_rot, local_pos) = self.local_transform(i, qi);
-            let prev_rot = out.rot[i];
-            out.pos[i + 1] = out.pos[i] + prev_rot * local_pos;
-            out.rot[i + 1] = prev_rot * local_rot;
+        match &self.model {
+            Model::Dh(dh) => dh.fk_into(q, out),
+            Model::Tree(tree) => {
+                let n = self.dof();
+                let mut poses = Vec::with_capacity(tree.link_count());
+                tree.link_poses_into(q, &mut poses);
+                out.len = n + 1;
+                out.rot[0] = Matrix3::identity();
+                out.pos[0] = Vector3::zeros();
+                for (k, j) in tree.chain().joints().iter().enumerate() {
+                    let p = &poses[j.link];
+                    out.rot[k + 1] = p.rotation.to_rotation_matrix().into_inner();
+                    out.pos[k + 1] = p.translation.vector;
+                }
+                let tip = &poses[tree.chain().tip()];
+                out.tip_rot = tip.rotation.to_rotation_matrix().into_inner();
+                out.tip_pos = tip.translation.vector;
+            }
         }
     }
 
     /// The end-effector point for `q`.
     pub fn end_effector(&self, q: &[Real]) -> Point3 {
-        self.origins(q).end_effector()
+        match &self.model {
+            Model::Dh(dh) => dh.origins(q).end_effector(),
+            Model::Tree(tree) => Point3::from(tree.tip_pose(q).translation.vector),
+        }
     }
 
     /// The world point on joint `j`'s axis and the axis direction, from `frames`.
     pub fn joint_axis(&self, frames: &Frames, j: usize) -> (Point3, Vector3) {
-        let k = match self.convention {
-            Convention::Modified => j + 1,
-            Convention::Standard => j,
-        };
-        (frames.origin(k), frames.rotation(k).column(2).into_owned())
+        match &self.model {
+            Model::Dh(dh) => {
+                let k = match dh.convention {
+                    Convention::Modified => j + 1,
+                    Convention::Standard => j,
+                };
+                (frames.origin(k), frames.rotation(k).column(2).into_owned())
+            }
+            Model::Tree(tree) => {
+                let axis = tree.chain().joints()[j].axis;
+                (frames.origin(j + 1), frames.rotation(j + 1) * axis)
+            }
+        }
     }
 
     /// The 3 x dof positional Jacobian of the end effector at `frames`, column `j` being
-    /// `z_j x (p - o_j)`; written into `out[j]`.
+    /// `z_j x (p - o_j)` for a revolute joint and `z_j` for a prismatic one; written into
+    /// `out[j]`.
     pub fn position_jacobian(&self, frames: &Frames, out: &mut [Vector3]) {
         let p = frames.end_effector();
         for (j, col) in out.iter_mut().enumerate().take(self.dof()) {
             let (o, z) = self.joint_axis(frames, j);
-            *col = z.cross(&(p - o));
+            *col = if self.is_prismatic(j) {
+                z
+            } else {
+                z.cross(&(p - o))
+            };
         }
     }
 }
@@ -259,9 +341,9 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         for _ in 0..10_000 {
             let q: Vec<Real> = arm
-                .joints()
+                .limits()
                 .iter()
-                .map(|j| rng.random_range(j.min..=j.max))
+                .map(|&(lo, hi)| rng.random_range(lo..=hi))
                 .collect();
             let a = arm.end_effector(&q);
             let b = pi.forward(&q);

@@ -1,23 +1,35 @@
-//! The robot model: a serial chain of revolute joints given by a Denavit-Hartenberg table.
+//! The robot model: a serial chain of movable joints with collision geometry on its links,
+//! given by a Denavit-Hartenberg table or by a URDF document.
 //!
-//! A [`Robot`] is validated on construction ([`Robot::new`]) and immutable afterwards, so
-//! every other module may assume finite parameters, `min <= max` limits and a sane size.
-//! Kinematics live in [`fk`] (forward) and [`ik`] (inverse). Robots given as URDF
-//! documents are read by [`urdf`] (a tree model, the chain selected from it and its FK;
-//! not yet a planning robot).
+//! A [`Robot`] is validated on construction ([`Robot::new`], [`Robot::from_urdf`]) and
+//! immutable afterwards, so every other module may assume finite parameters, `min <= max`
+//! limits and a sane size. Kinematics live in [`fk`] (forward) and [`ik`] (inverse); URDF
+//! and SRDF documents are read by [`urdf`]; the built-in robots are in [`preset`].
 //!
-//! # Collision geometry
-//! The arm is a chain of capsules: segment `i` (for `i` in `0..dof`) joins the origin of
-//! frame `i` to the origin of frame `i + 1`, frame `0` being the world (base) frame; so the
-//! first segment is the base column. Segment `i` has radius [`Robot::link_radius`]`(i)`.
-//! A segment of zero length is a sphere. The end effector is the origin of the last frame.
+//! # Collision geometry ([`body`])
+//! - A DH robot is a chain of capsules: segment `i` (for `i` in `0..dof`) joins the
+//!   origin of frame `i` to the origin of frame `i + 1`, frame `0` being the world (base)
+//!   frame; so the first segment is the base column. Segment `i` has radius
+//!   [`Dh::link_radius`]`(i)`. A segment of zero length is a sphere. The end effector is
+//!   the origin of the last frame.
+//! - A URDF robot's shapes are its links' `<collision>` elements (spheres, boxes,
+//!   cylinders, convex hulls of meshes), on every link of the chain and on the links fixed
+//!   to them (flange, hand, fingers). The end effector is the tip link's origin.
 
+pub mod body;
 pub mod fk;
 pub mod ik;
+pub mod preset;
+mod tree;
 pub mod urdf;
 
-use crate::math::{MAX_DOF, Real, Short};
+pub use body::{Body, SelfPair, Shape, ShapeGeometry};
+pub use preset::preset;
+pub(crate) use tree::Tree;
+
+use crate::math::{MAX_DOF, Point3, Real, Short};
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 /// Which Denavit-Hartenberg convention a table is written in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -63,6 +75,9 @@ impl Joint {
         }
     }
 }
+
+/// The most collision shapes a robot may have (all links together).
+pub const MAX_SHAPES: usize = 1024;
 
 /// The largest absolute length (a, d, radius) accepted, in the robot's unit.
 pub const MAX_LENGTH: Real = 1.0e6;
@@ -121,6 +136,22 @@ pub enum RobotError {
         expected: usize,
         /// Radii given.
         got: usize,
+    },
+    /// A `<mesh>` whose file the request did not carry.
+    #[error("link {link}: mesh file {filename:?} was not given (send it in \"meshes\")")]
+    MissingMesh {
+        /// The link.
+        link: String,
+        /// The filename as written in the URDF.
+        filename: String,
+    },
+    /// More collision shapes than [`MAX_SHAPES`].
+    #[error("the robot has {count} collision shapes; at most {max} are supported")]
+    TooManyShapes {
+        /// Shapes of the robot.
+        count: usize,
+        /// The limit.
+        max: usize,
     },
 }
 
@@ -242,17 +273,100 @@ pub fn max_joint_step(a: &[Real], b: &[Real]) -> Real {
         .fold(0.0, Real::max)
 }
 
-/// A validated serial chain of revolute joints.
+/// A validated robot: a serial chain of movable joints with collision geometry on its
+/// links. Built from a DH table ([`Robot::new`], links as capsules between frame origins)
+/// or from a URDF chain ([`Robot::from_urdf`], links with their own geometry, a hand,
+/// self-collision pairs).
+///
+/// Cheap to clone: the collision geometry is shared.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Robot {
+    model: Model,
+    limits: Vec<(Real, Real)>,
+    body: Arc<Body>,
+}
+
+/// How the chain's poses are computed.
+#[derive(Clone, Debug, PartialEq)]
+enum Model {
+    Dh(Dh),
+    Tree(Arc<Tree>),
+}
+
+/// A validated Denavit-Hartenberg table with its link radii: the model of a DH robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dh {
     convention: Convention,
     joints: Vec<Joint>,
     radius: Vec<Real>,
     // Precomputed cos/sin of each alpha.
     cos_alpha: Vec<Real>,
     sin_alpha: Vec<Real>,
-    // reach[j * dof + i]: bound on the distance from joint j's axis to any point of segment i.
-    reach: Vec<Real>,
+}
+
+impl Dh {
+    /// The DH convention.
+    pub fn convention(&self) -> Convention {
+        self.convention
+    }
+
+    /// The DH rows.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// Radius of collision segment `i`.
+    pub fn link_radius(&self, i: usize) -> Real {
+        self.radius[i]
+    }
+
+    /// All segment radii.
+    pub fn link_radii(&self) -> &[Real] {
+        &self.radius
+    }
+
+    pub(crate) fn cos_sin_alpha(&self, i: usize) -> (Real, Real) {
+        (self.cos_alpha[i], self.sin_alpha[i])
+    }
+
+    /// Length of the fixed offset from frame `k` to frame `k + 1` (`sqrt(a^2 + d^2)` of the
+    /// row that carries it); independent of the configuration.
+    fn offset_length(&self, k: usize) -> Real {
+        let j = &self.joints[k];
+        (j.a * j.a + j.d * j.d).sqrt()
+    }
+
+    /// `reach[j * dof + i]`: see [`Robot::reach`]; segment `i` is shape `i`.
+    fn compute_reach(&self) -> Vec<Real> {
+        let n = self.joints.len();
+        let mut reach = vec![0.0; n * n];
+        for j in 0..n {
+            // The frame whose origin lies on joint j's axis, and the first frame it moves.
+            // Modified: joint j turns about z of frame j + 1 (1-based frames; frame 0 =
+            // world), whose origin is frame j + 1's; it moves origins j + 2 .. n.
+            // Standard: joint j turns about z of frame j, origin frame j; it moves origins
+            // j + 1 .. n.
+            let (axis_frame, first_moved) = match self.convention {
+                Convention::Modified => (j + 1, j + 2),
+                Convention::Standard => (j, j + 1),
+            };
+            // dist[f] bounds |origin_f - origin_axis| for f >= axis_frame.
+            let mut dist = vec![0.0; n + 1];
+            for f in axis_frame + 1..=n {
+                dist[f] = dist[f - 1] + self.offset_length(f - 1);
+            }
+            for i in 0..n {
+                // Segment i joins origins i and i + 1. It moves if origin i + 1 moves.
+                if i + 1 < first_moved {
+                    continue;
+                }
+                // Moving segments start at or after the axis frame, so dist covers both
+                // ends; distance to a point is convex along the segment.
+                reach[j * n + i] = dist[i].max(dist[i + 1]);
+            }
+        }
+        reach
+    }
 }
 
 impl Robot {
@@ -345,16 +459,60 @@ impl Robot {
         }
         let cos_alpha = joints.iter().map(|j| j.alpha.cos()).collect();
         let sin_alpha = joints.iter().map(|j| j.alpha.sin()).collect();
-        let mut robot = Self {
+        let limits = joints.iter().map(|j| (j.min, j.max)).collect();
+        let dh = Dh {
             convention,
             joints,
             radius,
             cos_alpha,
             sin_alpha,
-            reach: Vec::new(),
         };
-        robot.reach = robot.compute_reach();
-        Ok(robot)
+        let body = Body::of_dh(&dh, dh.compute_reach());
+        Ok(Self {
+            model: Model::Dh(dh),
+            limits,
+            body: Arc::new(body),
+        })
+    }
+
+    /// A planning robot from a URDF chain ([`urdf::UrdfModel::select`]): its movable
+    /// joints are the joint vector (base to tip), its links' collision geometry the
+    /// collision model (meshes resolved through `meshes`: filename to the convex hull's
+    /// points, in the mesh's own unscaled coordinates), and every link pair is checked for
+    /// self-collision except rigidly attached links, links joined directly by a joint, and
+    /// the `disabled` pairs (an SRDF's `disable_collisions`, by link name).
+    ///
+    /// # Errors
+    /// [`RobotError::MissingMesh`] for a mesh not in `meshes`,
+    /// [`RobotError::TooManyShapes`] beyond [`MAX_SHAPES`].
+    ///
+    /// # Complexity
+    /// `O(links^2 + shapes^2)` (the pair table).
+    pub fn from_urdf(
+        chain: urdf::UrdfRobot,
+        disabled: &[(String, String)],
+        meshes: &std::collections::BTreeMap<String, Vec<Point3>>,
+    ) -> Result<Self, RobotError> {
+        let limits = chain.joints().iter().map(|j| (j.lower, j.upper)).collect();
+        let tree = Tree::new(chain);
+        let body = Body::of_tree(&tree, disabled, meshes)?;
+        Ok(Self {
+            model: Model::Tree(Arc::new(tree)),
+            limits,
+            body: Arc::new(body),
+        })
+    }
+
+    /// The same robot with fewer self-collision pairs: those for which `drop(pair)` is
+    /// true are no longer checked (the pairs found always in collision by sampling; see
+    /// [`crate::collision::always_colliding`]).
+    pub fn without_pairs(&self, drop: impl Fn(&SelfPair) -> bool) -> Self {
+        let mut body = (*self.body).clone();
+        body.retain_pairs(|p| !drop(p));
+        Self {
+            body: Arc::new(body),
+            ..self.clone()
+        }
     }
 
     /// The paper's 5-DOF arm (Pi, Zhang, Zhang, Li and Yu, "Research on robot manipulator path planning based
@@ -375,7 +533,8 @@ impl Robot {
         Self::new(Convention::Modified, joints, &[1.0]).expect("the preset is valid")
     }
 
-    /// A built-in robot by name (`"pi-5dof"`), or `None`.
+    /// A built-in DH robot by name (`"pi-5dof"`), or `None`. The URDF presets are in
+    /// [`preset`].
     pub fn preset(name: &str) -> Option<Self> {
         match name {
             PI_5DOF => Some(Self::pi_5dof()),
@@ -383,44 +542,97 @@ impl Robot {
         }
     }
 
-    /// Names of the built-in robots.
-    pub fn preset_names() -> &'static [&'static str] {
-        &[PI_5DOF]
-    }
-
     /// Degrees of freedom (joints).
     pub fn dof(&self) -> usize {
-        self.joints.len()
+        self.limits.len()
     }
 
-    /// The DH convention.
-    pub fn convention(&self) -> Convention {
-        self.convention
+    /// The DH table, for a DH robot.
+    pub fn dh(&self) -> Option<&Dh> {
+        match &self.model {
+            Model::Dh(dh) => Some(dh),
+            Model::Tree(_) => None,
+        }
     }
 
-    /// The DH rows.
-    pub fn joints(&self) -> &[Joint] {
-        &self.joints
+    /// The URDF chain, for a URDF robot.
+    pub fn urdf(&self) -> Option<&urdf::UrdfRobot> {
+        match &self.model {
+            Model::Dh(_) => None,
+            Model::Tree(t) => Some(t.chain()),
+        }
     }
 
-    /// Radius of collision segment `i`.
-    pub fn link_radius(&self, i: usize) -> Real {
-        self.radius[i]
+    pub(crate) fn tree(&self) -> Option<&Tree> {
+        match &self.model {
+            Model::Dh(_) => None,
+            Model::Tree(t) => Some(t),
+        }
     }
 
-    /// All segment radii.
-    pub fn link_radii(&self) -> &[Real] {
-        &self.radius
+    /// The joint names, base to tip: the URDF's, or `joint1`.. `jointN` for a DH table.
+    pub fn joint_names(&self) -> Vec<String> {
+        match &self.model {
+            Model::Dh(_) => (1..=self.dof()).map(|i| format!("joint{i}")).collect(),
+            Model::Tree(t) => t.chain().joints().iter().map(|j| j.name.clone()).collect(),
+        }
+    }
+
+    /// Whether joint `j` is prismatic (a translation; its values are lengths).
+    pub fn is_prismatic(&self, j: usize) -> bool {
+        match &self.model {
+            Model::Dh(_) => false,
+            Model::Tree(t) => t.chain().joints()[j].kind == urdf::JointType::Prismatic,
+        }
+    }
+
+    /// The collision geometry, its motion bounds and self-collision pairs.
+    pub fn body(&self) -> &Body {
+        &self.body
+    }
+
+    /// `(min, max)` of every joint, base to tip.
+    pub fn limits(&self) -> &[(Real, Real)] {
+        &self.limits
     }
 
     /// Lower limits.
     pub fn min_limits(&self) -> impl Iterator<Item = Real> + '_ {
-        self.joints.iter().map(|j| j.min)
+        self.limits.iter().map(|l| l.0)
     }
 
     /// Upper limits.
     pub fn max_limits(&self) -> impl Iterator<Item = Real> + '_ {
-        self.joints.iter().map(|j| j.max)
+        self.limits.iter().map(|l| l.1)
+    }
+
+    /// The arm's length scale: the sum of its fixed link offsets (DH `sqrt(a^2 + d^2)`
+    /// per row; URDF link origins and prismatic travels), for scale-aware tolerances.
+    pub fn scale(&self) -> Real {
+        match &self.model {
+            Model::Dh(dh) => (0..dh.joints.len()).map(|k| dh.offset_length(k)).sum(),
+            Model::Tree(t) => {
+                let chain = t.chain();
+                let links: Real = chain
+                    .links()
+                    .iter()
+                    .map(|l| l.origin.translation.vector.norm())
+                    .sum();
+                let travel: Real = chain
+                    .joints()
+                    .iter()
+                    .filter(|j| j.kind == urdf::JointType::Prismatic)
+                    .map(|j| j.lower.abs().max(j.upper.abs()))
+                    .sum();
+                links + travel
+            }
+        }
+    }
+
+    /// The middle of the limits.
+    pub fn mid_limits(&self) -> Joints {
+        let mid: Vec<Real> = self.limits.iter().map(|l| 0.5 * (l.0 + l.1)).collect();
+        Joints::from_slice(&mid)
     }
 
     /// Checks a joint vector: length, finiteness and limits (with [`LIMIT_TOLERANCE`]).
@@ -428,88 +640,48 @@ impl Robot {
     /// # Errors
     /// [`JointsError`] naming the first offending entry.
     pub fn check_joints(&self, q: &[Real]) -> Result<(), JointsError> {
-        check_within(q, self.joints.iter().map(|j| (j.min, j.max)))
+        check_within(q, self.limits.iter().copied())
     }
 
     /// Whether `q` lies within the limits (length assumed right).
     pub fn within_limits(&self, q: &[Real]) -> bool {
-        q.iter().zip(&self.joints).all(|(&v, j)| {
-            v >= j.min - LIMIT_TOLERANCE && v <= j.max + LIMIT_TOLERANCE && v.is_finite()
+        q.iter().zip(&self.limits).all(|(&v, &(min, max))| {
+            v >= min - LIMIT_TOLERANCE && v <= max + LIMIT_TOLERANCE && v.is_finite()
         })
     }
 
     /// Clamps `q` into the limits in place.
     pub fn clamp(&self, q: &mut [Real]) {
-        for (v, j) in q.iter_mut().zip(&self.joints) {
-            *v = v.clamp(j.min, j.max);
+        for (v, &(min, max)) in q.iter_mut().zip(&self.limits) {
+            *v = v.clamp(min, max);
         }
     }
 
     /// Brings an angle into joint `i`'s limits by adding a multiple of `2 pi`, choosing the
     /// representative closest to `near` when several fit. `None` if none fits.
     pub fn fit_angle(&self, i: usize, angle: Real, near: Real) -> Option<Real> {
-        let j = &self.joints[i];
+        let (min, max) = self.limits[i];
         let tau = 2.0 * PI;
-        let k_lo = ((j.min - LIMIT_TOLERANCE - angle) / tau).ceil();
-        let k_hi = ((j.max + LIMIT_TOLERANCE - angle) / tau).floor();
+        let k_lo = ((min - LIMIT_TOLERANCE - angle) / tau).ceil();
+        let k_hi = ((max + LIMIT_TOLERANCE - angle) / tau).floor();
         if k_lo > k_hi {
             return None;
         }
         let k_near = ((near - angle) / tau).round().clamp(k_lo, k_hi);
-        Some((angle + k_near * tau).clamp(j.min, j.max))
+        Some((angle + k_near * tau).clamp(min, max))
     }
 
     /// A bound, valid for every configuration, on the distance from joint `j`'s axis to
-    /// any point of segment `i`'s axis (the capsule's core segment); zero when joint `j`
-    /// does not move segment `i`.
+    /// any point of collision shape `s`'s core (a capsule's segment, a solid's every
+    /// point); zero when joint `j` does not move shape `s`; 1 for a prismatic joint that
+    /// moves it (its points move by exactly the joint's change).
     ///
-    /// A linear joint motion by `dq` moves a point of segment `i` by at most
-    /// `sum_j |dq_j| * reach(j, i)` (its speed is `|sum_j w_j x (p - o_j)|`), so the capsule
-    /// (segment plus ball) stays within that Hausdorff distance of where it started.
-    pub fn reach(&self, joint: usize, segment: usize) -> Real {
-        self.reach[joint * self.dof() + segment]
-    }
-
-    /// Length of the fixed offset from frame `k` to frame `k + 1` (`sqrt(a^2 + d^2)` of the
-    /// row that carries it); independent of the configuration.
-    fn offset_length(&self, k: usize) -> Real {
-        let j = &self.joints[k];
-        (j.a * j.a + j.d * j.d).sqrt()
-    }
-
-    fn compute_reach(&self) -> Vec<Real> {
-        let n = self.dof();
-        let mut reach = vec![0.0; n * n];
-        for j in 0..n {
-            // The frame whose origin lies on joint j's axis, and the first frame it moves.
-            // Modified: joint j turns about z of frame j + 1 (1-based frames; frame 0 =
-            // world), whose origin is frame j + 1's; it moves origins j + 2 .. n.
-            // Standard: joint j turns about z of frame j, origin frame j; it moves origins
-            // j + 1 .. n.
-            let (axis_frame, first_moved) = match self.convention {
-                Convention::Modified => (j + 1, j + 2),
-                Convention::Standard => (j, j + 1),
-            };
-            // dist[f] bounds |origin_f - origin_axis| for f >= axis_frame.
-            let mut dist = vec![0.0; n + 1];
-            for f in axis_frame + 1..=n {
-                dist[f] = dist[f - 1] + self.offset_length(f - 1);
-            }
-            for i in 0..n {
-                // Segment i joins origins i and i + 1. It moves if origin i + 1 moves.
-                if i + 1 < first_moved {
-                    continue;
-                }
-                // Moving segments start at or after the axis frame, so dist covers both
-                // ends; distance to a point is convex along the segment.
-                reach[j * n + i] = dist[i].max(dist[i + 1]);
-            }
-        }
-        reach
-    }
-
-    pub(crate) fn cos_sin_alpha(&self, i: usize) -> (Real, Real) {
-        (self.cos_alpha[i], self.sin_alpha[i])
+    /// A linear joint motion by `dq` moves a point of shape `s` by at most
+    /// `sum_j |dq_j| * reach(j, s)` (its speed is `|sum_j w_j x (p - o_j)|`), so the shape
+    /// stays within that Hausdorff distance of where it started. For a DH robot shape `i`
+    /// is segment `i`.
+    pub fn reach(&self, joint: usize, shape: usize) -> Real {
+        self.body.reach(joint, shape)
     }
 }
 
@@ -637,7 +809,7 @@ mod tests {
     }
 
     #[test]
-    fn reach_is_zero_for_unmoved_segments() {
+    fn reach_is_zero_for_unmoved_segments_dh() {
         let r = Robot::pi_5dof();
         // Joint 0 (t1, modified) turns about the base column: it does not move segment 0.
         assert_eq!(r.reach(0, 0), 0.0);

@@ -146,20 +146,105 @@ fn encode_obstacle(o: &Obstacle) -> Vec<u8> {
     e.0
 }
 
+/// A URDF robot: tag 2, its names, joints, links, tip, shapes and self-collision pairs
+/// (everything its roadmap and answers depend on; the document's text, whitespace,
+/// comments, visuals and inertias do not reach the hash).
+fn encode_urdf_robot(e: &mut Enc, robot: &Robot) {
+    use crate::robot::ShapeGeometry;
+    use crate::robot::urdf::JointType;
+    let Some(chain) = robot.urdf() else {
+        return;
+    };
+    let name = |e: &mut Enc, s: &str| {
+        e.u32(s.len() as u32);
+        e.0.extend_from_slice(s.as_bytes());
+    };
+    let pose = |e: &mut Enc, p: &crate::math::Isometry3| {
+        e.fs(p.translation.vector.as_slice());
+        let q = p.rotation.quaternion();
+        let sign = if q.w < 0.0 { -1.0 } else { 1.0 };
+        e.fs(&[sign * q.w, sign * q.i, sign * q.j, sign * q.k]);
+    };
+    e.b(2);
+    e.u32(robot.dof() as u32);
+    for j in chain.joints() {
+        name(e, &j.name);
+        e.b(match j.kind {
+            JointType::Revolute => 0,
+            JointType::Continuous => 1,
+            JointType::Prismatic => 2,
+            JointType::Fixed => 3,
+        });
+        e.fs(j.axis.as_slice());
+        e.fs(&[j.lower, j.upper]);
+        e.u32(j.link as u32);
+    }
+    e.u32(chain.links().len() as u32);
+    for l in chain.links() {
+        name(e, &l.name);
+        e.u32(l.parent.map_or(u32::MAX, |p| p as u32));
+        e.u32(l.joint.map_or(u32::MAX, |j| j as u32));
+        pose(e, &l.origin);
+    }
+    e.u32(chain.tip() as u32);
+    let body = robot.body();
+    e.u32(body.shapes().len() as u32);
+    for s in body.shapes() {
+        e.u32(s.link as u32);
+        pose(e, &s.pose);
+        match &s.geometry {
+            ShapeGeometry::Capsule { a, b, radius } => {
+                e.b(0);
+                e.fs(a.coords.as_slice());
+                e.fs(b.coords.as_slice());
+                e.f(*radius);
+            }
+            ShapeGeometry::Cuboid { half } => {
+                e.b(1);
+                e.fs(half.as_slice());
+            }
+            ShapeGeometry::Cylinder {
+                radius,
+                half_height,
+            } => {
+                e.b(2);
+                e.fs(&[*radius, *half_height]);
+            }
+            ShapeGeometry::Hull { points } => {
+                e.b(3);
+                e.u32(points.len() as u32);
+                for p in points {
+                    e.fs(p.coords.as_slice());
+                }
+            }
+        }
+    }
+    e.u32(body.pairs().len() as u32);
+    for p in body.pairs() {
+        e.u32(p.a as u32);
+        e.u32(p.b as u32);
+    }
+}
+
 /// The canonical hash of a validated scene (see the module documentation).
 pub(crate) fn scene_hash(robot: &Robot, obstacles: &[Obstacle], p: &RoadmapParams) -> SceneHash {
     let mut e = Enc(Vec::with_capacity(1024));
     e.0.extend_from_slice(b"armplan-scene\0");
     e.u32(ALGORITHM_VERSION);
-    e.b(match robot.convention() {
-        Convention::Modified => 0,
-        Convention::Standard => 1,
-    });
-    e.u32(robot.dof() as u32);
-    for j in robot.joints() {
-        e.fs(&[j.alpha, j.a, j.d, j.theta_offset, j.min, j.max]);
+    match robot.dh() {
+        Some(dh) => {
+            e.b(match dh.convention() {
+                Convention::Modified => 0,
+                Convention::Standard => 1,
+            });
+            e.u32(robot.dof() as u32);
+            for j in dh.joints() {
+                e.fs(&[j.alpha, j.a, j.d, j.theta_offset, j.min, j.max]);
+            }
+            e.fs(dh.link_radii());
+        }
+        None => encode_urdf_robot(&mut e, robot),
     }
-    e.fs(robot.link_radii());
     let mut obstacles: Vec<Vec<u8>> = obstacles.iter().map(encode_obstacle).collect();
     obstacles.sort_unstable();
     e.u32(obstacles.len() as u32);
@@ -222,7 +307,8 @@ mod tests {
         );
         // A preset and its expanded DH table are the same robot.
         let r = Robot::pi_5dof();
-        let expanded = Robot::new(r.convention(), r.joints().to_vec(), r.link_radii()).unwrap();
+        let d = r.dh().unwrap();
+        let expanded = Robot::new(d.convention(), d.joints().to_vec(), d.link_radii()).unwrap();
         assert_eq!(
             a.hash(),
             Scene::new(expanded, vec![ball(1.0), ball(2.0)], p)
@@ -262,13 +348,13 @@ mod tests {
         for v in &variants {
             assert_ne!(v.hash(), base, "{:?}", v.params());
         }
-        let mut joints = Robot::pi_5dof().joints().to_vec();
+        let mut joints = Robot::pi_5dof().dh().unwrap().joints().to_vec();
         joints[3].max = 1.0;
         let r = Robot::new(crate::robot::Convention::Modified, joints, &[1.0]).unwrap();
         assert_ne!(Scene::new(r, vec![ball(1.0)], p).unwrap().hash(), base);
         let thick = Robot::new(
             crate::robot::Convention::Modified,
-            Robot::pi_5dof().joints().to_vec(),
+            Robot::pi_5dof().dh().unwrap().joints().to_vec(),
             &[1.5],
         )
         .unwrap();

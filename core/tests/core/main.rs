@@ -1,5 +1,6 @@
 //! Integration tests of the planning core, one binary, modules by theme.
 
+mod arm;
 mod delaunay;
 mod motion;
 mod planner;

@@ -24,9 +24,9 @@ fn sampled_motion_valid(c: &CollisionChecker, a: &[Real], b: &[Real], step: Real
 
 fn random_config(robot: &Robot, rng: &mut ChaCha8Rng) -> Vec<Real> {
     robot
-        .joints()
+        .limits()
         .iter()
-        .map(|j| rng.random_range(j.min..=j.max))
+        .map(|&(lo, hi)| rng.random_range(lo..=hi))
         .collect()
 }
 
@@ -85,8 +85,8 @@ fn certified_check_never_misses_what_brute_force_finds() {
         }
         let len = rng.random_range(0.1..1.2);
         let mut b = a.clone();
-        for (v, j) in b.iter_mut().zip(robot.joints()) {
-            *v = (*v + rng.random_range(-len..=len)).clamp(j.min, j.max);
+        for (v, &(lo, hi)) in b.iter_mut().zip(robot.limits()) {
+            *v = (*v + rng.random_range(-len..=len)).clamp(lo, hi);
         }
         if !c.is_valid(&b) {
             continue;
@@ -116,7 +116,7 @@ fn certified_check_never_misses_what_brute_force_finds() {
 /// steps over the plate, the certified check catches it.
 #[test]
 fn thin_plate_missed_by_fixed_steps_is_caught() {
-    let joints: Vec<Joint> = Robot::pi_5dof().joints().to_vec();
+    let joints: Vec<Joint> = Robot::pi_5dof().dh().unwrap().joints().to_vec();
     let thin = Robot::new(armplan_core::robot::Convention::Modified, joints, &[0.05]).unwrap();
     let plate = Obstacle::Box {
         center: [30.0, 0.0, 11.0],

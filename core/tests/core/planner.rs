@@ -231,9 +231,9 @@ fn invalid_endpoints_are_typed_outcomes() {
         let q: Vec<Real> = prep
             .checker()
             .robot()
-            .joints()
+            .limits()
             .iter()
-            .map(|j| rng.random_range(j.min..=j.max))
+            .map(|&(lo, hi)| rng.random_range(lo..=hi))
             .collect();
         if !prep.checker().is_valid(&q) {
             break q;

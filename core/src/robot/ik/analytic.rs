@@ -87,10 +87,11 @@ impl PiArm {
     /// assert!(PiArm::from_robot(&Robot::pi_5dof()).is_some());
     /// ```
     pub fn from_robot(robot: &Robot) -> Option<Self> {
-        if robot.convention() != Convention::Modified || robot.dof() != 5 {
+        let dh = robot.dh()?;
+        if dh.convention() != Convention::Modified || robot.dof() != 5 {
             return None;
         }
-        let j = robot.joints();
+        let j = dh.joints();
         let eq = |a: Real, b: Real| (a - b).abs() <= PATTERN_TOLERANCE;
         let alphas = [0.0, FRAC_PI_2, 0.0, 0.0, -FRAC_PI_2];
         if !j.iter().zip(alphas).all(|(j, a)| eq(j.alpha, a)) {
@@ -210,20 +211,18 @@ impl PiArm {
         let theta = [t1, t2, t3, t4];
         let mut out = Joints::zeros(5);
         for i in 0..4 {
-            let j = &self.robot.joints()[i];
-            let reference = near.map_or(0.5 * (j.min + j.max), |q| q[i]);
+            let (lo, hi) = self.robot.limits()[i];
+            let reference = near.map_or(0.5 * (lo + hi), |q| q[i]);
             out[i] = self
                 .robot
                 .fit_angle(i, theta[i] - self.offset[i], reference)
                 .ok_or(IkError::OutOfLimits { joint: i })?;
         }
-        let j5 = &self.robot.joints()[4];
-        if q5 < j5.min - crate::robot::LIMIT_TOLERANCE
-            || q5 > j5.max + crate::robot::LIMIT_TOLERANCE
-        {
+        let (min5, max5) = self.robot.limits()[4];
+        if q5 < min5 - crate::robot::LIMIT_TOLERANCE || q5 > max5 + crate::robot::LIMIT_TOLERANCE {
             return Err(IkError::OutOfLimits { joint: 4 });
         }
-        out[4] = q5.clamp(j5.min, j5.max);
+        out[4] = q5.clamp(min5, max5);
         Ok(out)
     }
 
@@ -304,7 +303,7 @@ mod tests {
 
     #[test]
     fn other_arms_are_not_recognised() {
-        let mut joints = Robot::pi_5dof().joints().to_vec();
+        let mut joints = Robot::pi_5dof().dh().unwrap().joints().to_vec();
         joints[1].alpha = 0.3;
         let r = Robot::new(Convention::Modified, joints, &[1.0]).unwrap();
         assert!(PiArm::from_robot(&r).is_none());

@@ -59,12 +59,7 @@ pub fn solve_position(
     let n = robot.dof();
     let mut q = Joints::from_slice(seed);
     robot.clamp(&mut q);
-    let scale = robot
-        .joints()
-        .iter()
-        .map(|j| (j.a * j.a + j.d * j.d).sqrt())
-        .sum::<Real>()
-        .max(1e-9);
+    let scale = robot.scale().max(1e-9);
     let mut lambda2 = params.initial_damping * scale * scale;
     let mut frames: Frames = robot.fk(&q);
     let mut err = target - frames.end_effector();

@@ -83,8 +83,8 @@ impl Solver {
         let analytic = PiArm::from_robot(robot);
         let roll = match &analytic {
             Some(_) => {
-                let j = &robot.joints()[4];
-                0.0f64.clamp(j.min, j.max)
+                let (lo, hi) = robot.limits()[4];
+                0.0f64.clamp(lo, hi)
             }
             None => 0.0,
         };
