@@ -446,8 +446,8 @@ fn export(o: &Options) -> Result<(), Error> {
     let mut model_q: Vec<f64> = Vec::with_capacity(o.model_checks * dof);
     let half = o.model_checks / 2;
     for _ in 0..half {
-        for j in robot.joints() {
-            model_q.push(rng.random_range(j.min..=j.max));
+        for &(lo, hi) in robot.limits() {
+            model_q.push(rng.random_range(lo..=hi));
         }
     }
     let hard = &qs[o.queries..];
@@ -472,7 +472,8 @@ fn export(o: &Options) -> Result<(), Error> {
     write_npy(&dir.join("model_valid.npy"), &[count], &valid)?;
 
     // meta.json
-    let joints: Vec<Value> = robot
+    let dh = robot.dh().expect("the paper's arm is a DH robot");
+    let joints: Vec<Value> = dh
         .joints()
         .iter()
         .map(|j| {
@@ -510,9 +511,9 @@ fn export(o: &Options) -> Result<(), Error> {
             "samples": o.samples,
             "seed": o.seed,
             "margin": checker.margin(),
-            "convention": format!("{:?}", robot.convention()),
+            "convention": format!("{:?}", dh.convention()),
             "joints": joints,
-            "link_radii": robot.link_radii(),
+            "link_radii": dh.link_radii(),
             "obstacles": obstacles,
             "trace_step": armplan_core::defaults::TRACE_STEP,
         },

@@ -10,6 +10,7 @@ use armplan_core::scene::{IDENTITY_ROTATION, Obstacle};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
+use std::f64::consts::FRAC_1_SQRT_2;
 
 /// A 4-joint arm (3 revolute, 1 prismatic) carrying a box, a cylinder, a rotated box, a
 /// ball and a mesh hull, so every shape kind moves under every joint kind.
@@ -213,7 +214,7 @@ fn certified_motions_never_miss_what_dense_sampling_finds_on_urdf_shapes() {
             center: [-0.4, -0.1, 0.7],
             radius: 0.02,
             height: 0.6,
-            rotation: [0.7071067811865476, 0.0, 0.7071067811865476, 0.0],
+            rotation: [FRAC_1_SQRT_2, 0.0, FRAC_1_SQRT_2, 0.0],
         },
         Obstacle::Box {
             center: [0.0, -0.3, 1.0],
