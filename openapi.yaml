@@ -288,13 +288,24 @@ paths:
                         "self_motion_edges": 1116,
                         "table_bytes": 95904024,
                         "timing_ms": {
-                          "continuation": 218.7691,
-                          "delaunay": 55.4213,
-                          "edges": 213.5102,
-                          "sampling": 10.2611,
-                          "tables": 6015.8255,
-                          "total": 6513.7896
+                          "continuation": 79.3164,
+                          "delaunay": 14.2309,
+                          "edges": 77.1186,
+                          "sampling": 2.0107,
+                          "tables": 1179.543,
+                          "total": 1352.2203
                         }
+                      },
+                      "robot": {
+                        "collision_shapes": 5,
+                        "joint_names": [
+                          "joint1",
+                          "joint2",
+                          "joint3",
+                          "joint4",
+                          "joint5"
+                        ],
+                        "self_collision_pairs": 0
                       }
                     }
         '202':
@@ -322,7 +333,18 @@ paths:
                   value:
                     {
                       "status": "building",
-                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c"
+                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "robot": {
+                        "collision_shapes": 5,
+                        "joint_names": [
+                          "joint1",
+                          "joint2",
+                          "joint3",
+                          "joint4",
+                          "joint5"
+                        ],
+                        "self_collision_pairs": 0
+                      }
                     }
         '400': {$ref: '#/components/responses/MalformedJson'}
         '408': {$ref: '#/components/responses/RequestTimeout'}
@@ -354,26 +376,37 @@ paths:
                   x-file: api/examples/response-scene-get-ready.json
                   value:
                     {
-                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
                       "status": "ready",
+                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
                       "stats": {
-                        "points": 2000,
-                        "nodes": 3998,
                         "candidate_edges": 32107,
-                        "kept_edges": 25383,
-                        "self_motion_edges": 1116,
                         "components": 3,
-                        "largest_component": 3996,
-                        "table_bytes": 95904024,
                         "engine": "dijkstra",
+                        "kept_edges": 25383,
+                        "largest_component": 3996,
+                        "nodes": 3998,
+                        "points": 2000,
+                        "self_motion_edges": 1116,
+                        "table_bytes": 95904024,
                         "timing_ms": {
-                          "sampling": 1.8,
-                          "delaunay": 16.0,
-                          "continuation": 223.6,
-                          "edges": 89.9,
-                          "tables": 1913.4,
-                          "total": 2244.7
+                          "continuation": 79.3164,
+                          "delaunay": 14.2309,
+                          "edges": 77.1186,
+                          "sampling": 2.0107,
+                          "tables": 1179.543,
+                          "total": 1352.2203
                         }
+                      },
+                      "robot": {
+                        "collision_shapes": 5,
+                        "joint_names": [
+                          "joint1",
+                          "joint2",
+                          "joint3",
+                          "joint4",
+                          "joint5"
+                        ],
+                        "self_collision_pairs": 0
                       },
                       "scene": {
                         "robot": "pi-5dof",
@@ -393,13 +426,13 @@ paths:
                           }
                         ],
                         "roadmap": {
+                          "engine": "auto",
+                          "margin": 0.0,
+                          "max_edge_step": 1.0,
+                          "phi_grid": 32,
                           "samples": 2000,
                           "seed": 1,
-                          "margin": 0.0,
-                          "sheets": 2,
-                          "phi_grid": 32,
-                          "max_edge_step": 1.0,
-                          "engine": "auto"
+                          "sheets": 2
                         }
                       }
                     }
@@ -407,56 +440,68 @@ paths:
                   x-file: api/examples/response-scene-get-building.json
                   value:
                     {
-                      "scene_id": "2a75257043ea79da2f8d718cdba2ebf5",
                       "status": "building",
+                      "scene_id": "1c769003103dfe13dca88fb5475dc309",
+                      "robot": {
+                        "collision_shapes": 6,
+                        "joint_names": [
+                          "joint1",
+                          "joint2",
+                          "joint3",
+                          "joint4",
+                          "joint5",
+                          "joint6"
+                        ],
+                        "self_collision_pairs": 0
+                      },
                       "scene": {
                         "robot": {
-                          "convention": "standard",
                           "joints": [
                             {
-                              "alpha": 1.5707963267948966,
                               "a": 0.0,
+                              "alpha": 1.5707963267948966,
                               "d": 0.089159,
-                              "min": -6.283185307179586,
-                              "max": 6.283185307179586
+                              "max": 6.283185307179586,
+                              "min": -6.283185307179586
                             },
                             {
-                              "alpha": 0.0,
                               "a": -0.425,
+                              "alpha": 0.0,
                               "d": 0.0,
-                              "min": -6.283185307179586,
-                              "max": 6.283185307179586
+                              "max": 6.283185307179586,
+                              "min": -6.283185307179586
                             },
                             {
-                              "alpha": 0.0,
                               "a": -0.39225,
-                              "d": 0.0,
-                              "min": -3.141592653589793,
-                              "max": 3.141592653589793
-                            },
-                            {
-                              "alpha": 1.5707963267948966,
-                              "a": 0.0,
-                              "d": 0.10915,
-                              "min": -6.283185307179586,
-                              "max": 6.283185307179586
-                            },
-                            {
-                              "alpha": -1.5707963267948966,
-                              "a": 0.0,
-                              "d": 0.09465,
-                              "min": -6.283185307179586,
-                              "max": 6.283185307179586
-                            },
-                            {
                               "alpha": 0.0,
+                              "d": 0.0,
+                              "max": 3.141592653589793,
+                              "min": -3.141592653589793
+                            },
+                            {
                               "a": 0.0,
+                              "alpha": 1.5707963267948966,
+                              "d": 0.10915,
+                              "max": 6.283185307179586,
+                              "min": -6.283185307179586
+                            },
+                            {
+                              "a": 0.0,
+                              "alpha": -1.5707963267948966,
+                              "d": 0.09465,
+                              "max": 6.283185307179586,
+                              "min": -6.283185307179586
+                            },
+                            {
+                              "a": 0.0,
+                              "alpha": 0.0,
                               "d": 0.0823,
-                              "theta_offset": 0.0,
+                              "max": 6.283185307179586,
                               "min": -6.283185307179586,
-                              "max": 6.283185307179586
+                              "theta_offset": 0.0
                             }
                           ],
+                          "convention": "standard",
                           "link_radius": [
                             0.06,
                             0.05,
@@ -483,27 +528,27 @@ paths:
                               0.35,
                               0.2
                             ],
+                            "rotation": [
+                              0.9238795325112867,
+                              0.0,
+                              0.0,
+                              0.3826834323650898
+                            ],
                             "size": [
                               0.2,
                               0.2,
                               0.4
-                            ],
-                            "rotation": [
-                              0.9238795325112868,
-                              0.0,
-                              0.0,
-                              0.3826834323650898
                             ]
                           }
                         ],
                         "roadmap": {
+                          "engine": "dijkstra",
+                          "margin": 0.005,
+                          "max_edge_step": 0.8,
+                          "phi_grid": 32,
                           "samples": 3000,
                           "seed": 7,
-                          "margin": 0.005,
-                          "sheets": 2,
-                          "phi_grid": 32,
-                          "max_edge_step": 0.8,
-                          "engine": "dijkstra"
+                          "sheets": 2
                         }
                       }
                     }
@@ -511,14 +556,25 @@ paths:
                   x-file: api/examples/response-scene-get-failed.json
                   value:
                     {
-                      "scene_id": "6c9c6a96189023e8b20ef473acdd643a",
                       "status": "failed",
+                      "scene_id": "6c9c6a96189023e8b20ef473acdd643a",
                       "error": {
                         "type": "urn:armplan:problem:scene_failed",
                         "title": "Scene build failed",
                         "status": 422,
                         "detail": "found only 0 of 2000 collision-free samples in 400384 attempts",
                         "code": "scene_failed"
+                      },
+                      "robot": {
+                        "collision_shapes": 5,
+                        "joint_names": [
+                          "joint1",
+                          "joint2",
+                          "joint3",
+                          "joint4",
+                          "joint5"
+                        ],
+                        "self_collision_pairs": 0
                       },
                       "scene": {
                         "robot": "pi-5dof",
@@ -534,13 +590,13 @@ paths:
                           }
                         ],
                         "roadmap": {
+                          "engine": "auto",
+                          "margin": 0.0,
+                          "max_edge_step": 1.0,
+                          "phi_grid": 32,
                           "samples": 2000,
                           "seed": 1,
-                          "margin": 0.0,
-                          "sheets": 2,
-                          "phi_grid": 32,
-                          "max_edge_step": 1.0,
-                          "engine": "auto"
+                          "sheets": 2
                         }
                       }
                     }
