@@ -7,13 +7,13 @@
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-COyN0fGY.css")),
     ),
     (
-        "assets/index-DfxxaufM.js",
-        "\"fd277330cf752b735fe58f937c50ab1e\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-DfxxaufM.js")),
+        "assets/index-DP-Kz-0n.js",
+        "\"588fc5b75126fc446bc44cfbdef27757\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-DP-Kz-0n.js")),
     ),
     (
         "index.html",
-        "\"53b194cf534597fcc8016052ac9005c7\"",
+        "\"24adc592572bc5cdb2d1675652e71783\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]
