@@ -2,10 +2,11 @@
 //! per-shape motion bound, certified motion checks with self-collision against dense
 //! sampling at 1e-4 rad.
 
+use crate::support::{random_config, sampled_motion_valid};
 use armplan_core::collision::{CollisionChecker, always_colliding};
 use armplan_core::math::{Point3, Real};
 use armplan_core::robot::urdf::UrdfModel;
-use armplan_core::robot::{Robot, ShapeGeometry, max_joint_step, preset};
+use armplan_core::robot::{Robot, ShapeGeometry, preset};
 use armplan_core::scene::{IDENTITY_ROTATION, Obstacle};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -39,27 +40,6 @@ fn mixed() -> Robot {
     ];
     let meshes = BTreeMap::from([("package://t/hull.stl".to_string(), hull)]);
     Robot::from_urdf(chain, &[], &meshes).unwrap()
-}
-
-fn random_config(robot: &Robot, rng: &mut ChaCha8Rng) -> Vec<Real> {
-    robot
-        .limits()
-        .iter()
-        .map(|&(lo, hi)| rng.random_range(lo..=hi))
-        .collect()
-}
-
-/// Dense sampling: no joint moves more than `step` between checked samples.
-fn sampled_motion_valid(c: &CollisionChecker, a: &[Real], b: &[Real], step: Real) -> bool {
-    let n = (max_joint_step(a, b) / step).ceil().max(1.0) as usize;
-    let mut q = a.to_vec();
-    (0..=n).all(|k| {
-        let s = k as Real / n as Real;
-        for j in 0..a.len() {
-            q[j] = a[j] + s * (b[j] - a[j]);
-        }
-        c.is_valid(&q)
-    })
 }
 
 /// World points standing for each shape (a ball's centre, a box's corners, a cylinder's

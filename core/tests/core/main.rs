@@ -6,4 +6,5 @@ mod motion;
 mod planner;
 mod regression;
 mod roadmap;
+mod support;
 mod urdf;

@@ -381,6 +381,14 @@ impl UrdfRobot {
     pub fn link_poses_into(&self, q: &[Real], out: &mut Vec<Isometry3>) -> Result<(), JointsError> {
         out.clear();
         self.check_joints(q)?;
+        self.link_poses_unchecked(q, out);
+        Ok(())
+    }
+
+    /// As [`UrdfRobot::link_poses_into`] without the limit check (FK is defined
+    /// everywhere; the planner interpolates and perturbs freely). `q` has `dof` entries.
+    pub(crate) fn link_poses_unchecked(&self, q: &[Real], out: &mut Vec<Isometry3>) {
+        out.clear();
         out.push(Isometry3::identity());
         for i in 1..self.links.len() {
             let parent = self.links[i]
@@ -388,7 +396,6 @@ impl UrdfRobot {
                 .map_or(Isometry3::identity(), |p| out[p]);
             out.push(parent * self.local(i, q));
         }
-        Ok(())
     }
 
     /// The tip link's pose in the base frame.
@@ -400,12 +407,17 @@ impl UrdfRobot {
     /// `O(depth of the tip)`: only the links on the way to it.
     pub fn tip_pose(&self, q: &[Real]) -> Result<Isometry3, JointsError> {
         self.check_joints(q)?;
+        Ok(self.tip_pose_unchecked(q))
+    }
+
+    /// As [`UrdfRobot::tip_pose`] without the limit check.
+    pub(crate) fn tip_pose_unchecked(&self, q: &[Real]) -> Isometry3 {
         let mut pose = Isometry3::identity();
         let mut i = self.tip;
         while let Some(p) = self.links[i].parent {
             pose = self.local(i, q) * pose;
             i = p;
         }
-        Ok(pose)
+        pose
     }
 }
