@@ -1706,11 +1706,13 @@ paths:
     post:
       tags: [kinematics]
       operationId: inverseKinematics
-      summary: Joint vectors that reach a point.
+      summary: Joint vectors that reach a point or a pose.
       description: |
-        Analytic for the `pi-5dof` arm family (per approach angle `phi` and branch), damped
-        least squares from `seed` otherwise. An unreachable point answers `200` with no
-        solutions.
+        A point: analytic for the `pi-5dof` arm family (per approach angle `phi` and
+        branch), damped least squares from `seed` otherwise. A pose (`orientation` given):
+        damped least squares on the 6-D pose error for every arm, with restarts. An
+        unreachable point or pose answers `200` with no solutions. No collision check (no
+        scene).
       requestBody:
         required: true
         content:
@@ -2572,6 +2574,7 @@ components:
       oneOf:
         - $ref: '#/components/schemas/JointsEndpoint'
         - $ref: '#/components/schemas/PositionEndpoint'
+        - $ref: '#/components/schemas/PoseEndpoint'
     JointsEndpoint:
       description: A configuration.
       type: object
@@ -2591,6 +2594,42 @@ components:
         phi: {type: number, description: 'Approach angle `t2 + t3 + t4` (radians; analytic IK arms only). Default: any.'}
         elbow: {$ref: '#/components/schemas/Elbow'}
         shoulder: {$ref: '#/components/schemas/Shoulder'}
+    PoseEndpoint:
+      description: |
+        An end-effector pose (the last DH frame, or a URDF robot's tip link). The service
+        solves it by numerical IK (damped least squares on the 6-D pose error) from the
+        configurations of the nearest roadmap nodes, the middle of the limits and up to 48
+        deterministic random restarts, keeps the collision-free solutions within the
+        tolerance, and plans to the one that connects best. `422 unreachable` (field
+        `goal.pose`) only when no solve reaches the pose; `422 goal_invalid` when every
+        solution found collides.
+      type: object
+      additionalProperties: false
+      required: [pose]
+      properties:
+        pose: {$ref: '#/components/schemas/Pose'}
+        tolerance: {$ref: '#/components/schemas/PoseTolerance'}
+    Pose:
+      description: A pose in world coordinates.
+      type: object
+      additionalProperties: false
+      required: [position, orientation]
+      properties:
+        position: {$ref: '#/components/schemas/Point'}
+        orientation: {$ref: '#/components/schemas/Quaternion'}
+    PoseTolerance:
+      description: How close a reached pose must be; each field optional.
+      type: object
+      additionalProperties: false
+      properties:
+        position:
+          description: Largest distance of the reached origin from the target (robot units, > 0).
+          type: number
+          default: 0.001
+        angle:
+          description: Largest rotation angle between the reached and the target orientation (radians, in (0, pi]).
+          type: number
+          default: 0.01
     PlanOptions:
       description: Planning options; each optional with the stated default.
       type: object
@@ -2814,6 +2853,15 @@ components:
           type: integer
           minimum: 1
           default: 32
+        orientation:
+          description: |
+            Target orientation: asks for pose IK (numerical for every arm, from `seed` or the
+            service's seeds, then deterministic random restarts, until 8 distinct solutions
+            within `tolerance`). Not with `phi`, `elbow`, `shoulder` or `phi_grid`.
+          $ref: '#/components/schemas/Quaternion'
+        tolerance:
+          description: Tolerance of the pose (with `orientation` only).
+          $ref: '#/components/schemas/PoseTolerance'
     IkResponse:
       description: Solutions within the joint limits (by `phi`, then branch); empty when the point is unreachable.
       type: object

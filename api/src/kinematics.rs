@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::plan::PoseTolerance;
 use crate::scene::Robot;
 use crate::{Point, Quaternion};
 
@@ -73,12 +74,16 @@ pub struct Frame {
     pub rotation: Quaternion,
 }
 
-/// `POST /v1/ik`: the joint vectors that put the end effector at `position`.
+/// `POST /v1/ik`: the joint vectors that put the end effector at `position` (and, with
+/// `orientation`, in that pose).
 ///
-/// Arms of the `pi-5dof` family are solved analytically: for each approach angle `phi`
-/// (given, or a grid of `phi_grid` values over `[-pi, pi)`) and each branch (given, or all
-/// four), the solutions within the joint limits. Other arms are solved numerically (damped
-/// least squares) from `seed`, or from seeds the service chooses.
+/// A position alone: arms of the `pi-5dof` family are solved analytically: for each
+/// approach angle `phi` (given, or a grid of `phi_grid` values over `[-pi, pi)`) and each
+/// branch (given, or all four), the solutions within the joint limits. Other arms are
+/// solved numerically (damped least squares) from `seed`, or from seeds the service
+/// chooses. A pose (`orientation` given): every arm is solved numerically on the 6-D pose
+/// error, from `seed` or the service's seeds, then random restarts (deterministic) until
+/// 8 distinct solutions within `tolerance` are found or the restarts are spent.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct IkRequest {
@@ -104,6 +109,14 @@ pub struct IkRequest {
     /// Optional; default 32.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub phi_grid: Option<usize>,
+    /// Target orientation of the end effector, unit quaternion `[w, x, y, z]`: asks for
+    /// pose IK (not with `phi`, `elbow`, `shoulder`, `phi_grid`). Optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<Quaternion>,
+    /// Tolerance of the pose (with `orientation` only). Optional; default 0.001 and
+    /// 0.01 rad.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<PoseTolerance>,
 }
 
 /// Answer of `POST /v1/ik`. An unreachable point is an empty list, not an error.

@@ -44,8 +44,8 @@ pub use kinematics::{
 };
 pub use plan::{
     BatchItem, BatchRequest, BatchResponse, CacheOutcome, Endpoint, InvalidQuery, InvalidStatus,
-    PlanMethod, PlanOptions, PlanRequest, PlanResponse, PlanStatus, PlanTiming, PlannedPath, Query,
-    QueryResult, Waypoint,
+    PlanMethod, PlanOptions, PlanRequest, PlanResponse, PlanStatus, PlanTiming, PlannedPath, Pose,
+    PoseTolerance, Query, QueryResult, Waypoint,
 };
 pub use problem::{PROBLEM_CONTENT_TYPE, Problem, ProblemCode};
 pub use scene::{

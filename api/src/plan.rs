@@ -9,10 +9,10 @@ use std::fmt;
 
 use serde::{Deserialize, Deserializer, Serialize};
 
-use crate::Point;
 use crate::kinematics::{Elbow, Shoulder};
 use crate::problem::Problem;
 use crate::scene::Scene;
+use crate::{Point, Quaternion};
 
 /// `POST /v1/plan`: `{"scene_id" | "scene", "start", "goal", "options"?}`.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
@@ -35,11 +35,13 @@ pub struct PlanRequest {
     pub options: PlanOptions,
 }
 
-/// A start or goal: a joint vector, or an end-effector point with optional IK hints.
+/// A start or goal: a joint vector, an end-effector point with optional IK hints, or an
+/// end-effector pose.
 ///
-/// On the wire, `{"joints": [...]}` or `{"position": [x, y, z], "phi"?, "elbow"?,
-/// "shoulder"?}` (no tag). Unknown fields are rejected, and so is an object with both
-/// `joints` and `position` or with neither; the error names the accepted fields.
+/// On the wire, `{"joints": [...]}`, `{"position": [x, y, z], "phi"?, "elbow"?,
+/// "shoulder"?}` or `{"pose": {"position", "orientation"}, "tolerance"?}` (no tag).
+/// Unknown fields are rejected, and so is an object with more than one of `joints`,
+/// `position` and `pose`, or with none; the error names the accepted fields.
 #[derive(Serialize, Debug, Clone, PartialEq)]
 #[serde(untagged)]
 pub enum Endpoint {
@@ -64,6 +66,42 @@ pub enum Endpoint {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         shoulder: Option<Shoulder>,
     },
+    /// `{"pose": {"position", "orientation"}, "tolerance"?}`: a pose of the end effector
+    /// (the last DH frame, or a URDF robot's tip link); the service solves it by numerical
+    /// IK with restarts and picks the collision-free solution that connects best.
+    Pose {
+        /// The target pose.
+        pose: Pose,
+        /// How close the reached pose must be. Optional; default 0.001 (robot units) and
+        /// 0.01 rad.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tolerance: Option<PoseTolerance>,
+    },
+}
+
+/// An end-effector pose in world coordinates.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Pose {
+    /// Origin of the end-effector frame (robot units).
+    pub position: Point,
+    /// Orientation of the end-effector frame, unit quaternion `[w, x, y, z]` (norm 1 within
+    /// 1e-3; normalised).
+    pub orientation: Quaternion,
+}
+
+/// Tolerance of a pose goal; each field optional.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PoseTolerance {
+    /// Largest distance of the reached origin from the target's (robot units, `> 0`).
+    /// Default 0.001.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<f64>,
+    /// Largest rotation angle between the reached and the target orientation (radians, in
+    /// `(0, pi]`). Default 0.01.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle: Option<f64>,
 }
 
 /// Every field an endpoint may have: deserialized first (so unknown fields get serde's
@@ -76,6 +114,8 @@ struct EndpointFields {
     phi: Option<f64>,
     elbow: Option<Elbow>,
     shoulder: Option<Shoulder>,
+    pose: Option<Pose>,
+    tolerance: Option<PoseTolerance>,
 }
 
 /// Why an endpoint object has the wrong set of fields.
@@ -85,8 +125,9 @@ impl fmt::Display for EndpointShapeError {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         write!(
             f,
-            "{}: an endpoint is {{\"joints\": [...]}} or {{\"position\": [x, y, z]}} with \
-             optional \"phi\", \"elbow\", \"shoulder\"",
+            "{}: an endpoint is {{\"joints\": [...]}}, {{\"position\": [x, y, z]}} with \
+             optional \"phi\", \"elbow\", \"shoulder\", or {{\"pose\": {{\"position\", \
+             \"orientation\"}}}} with optional \"tolerance\"",
             self.0
         )
     }
@@ -97,19 +138,39 @@ impl TryFrom<EndpointFields> for Endpoint {
 
     fn try_from(f: EndpointFields) -> Result<Self, Self::Error> {
         let hints = f.phi.is_some() || f.elbow.is_some() || f.shoulder.is_some();
-        match (f.joints, f.position) {
-            (Some(_), Some(_)) => Err(EndpointShapeError("both `joints` and `position` given")),
-            (Some(_), None) if hints => Err(EndpointShapeError(
-                "`phi`, `elbow` and `shoulder` apply to a `position`, not to `joints`",
-            )),
-            (Some(joints), None) => Ok(Endpoint::Joints { joints }),
-            (None, Some(position)) => Ok(Endpoint::Position {
+        let given = [f.joints.is_some(), f.position.is_some(), f.pose.is_some()];
+        if given.iter().filter(|g| **g).count() > 1 {
+            return Err(EndpointShapeError(
+                "more than one of `joints`, `position` and `pose` given",
+            ));
+        }
+        if f.tolerance.is_some() && f.pose.is_none() {
+            return Err(EndpointShapeError("`tolerance` applies to a `pose` only"));
+        }
+        if hints && f.position.is_none() {
+            return Err(EndpointShapeError(
+                "`phi`, `elbow` and `shoulder` apply to a `position` only",
+            ));
+        }
+        if let Some(joints) = f.joints {
+            return Ok(Endpoint::Joints { joints });
+        }
+        if let Some(position) = f.position {
+            return Ok(Endpoint::Position {
                 position,
                 phi: f.phi,
                 elbow: f.elbow,
                 shoulder: f.shoulder,
+            });
+        }
+        match f.pose {
+            Some(pose) => Ok(Endpoint::Pose {
+                pose,
+                tolerance: f.tolerance,
             }),
-            (None, None) => Err(EndpointShapeError("neither `joints` nor `position` given")),
+            None => Err(EndpointShapeError(
+                "none of `joints`, `position` and `pose` given",
+            )),
         }
     }
 }

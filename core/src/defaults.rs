@@ -66,6 +66,18 @@ pub const MAX_CONNECTION_STEP: Real = std::f64::consts::PI;
 /// configurations of its own (fallbacks, and telling "unreachable" from "in collision"):
 /// more finds narrow collision-free postures, at four IK solves per angle.
 pub const ENDPOINT_PHI_GRID: usize = 64;
+/// Default position tolerance of a pose goal (robot units: 1 mm for a robot in metres).
+pub const POSE_TOLERANCE_POSITION: Real = 1e-3;
+/// Default orientation tolerance of a pose goal (radians).
+pub const POSE_TOLERANCE_ANGLE: Real = 0.01;
+/// Random restarts of pose IK when an endpoint's seeds (nearby roadmap nodes, the middle
+/// of the limits) find too few collision-free solutions: more tells "unreachable" from
+/// "hard to reach" better, at one damped-least-squares solve each.
+pub const POSE_RESTARTS: usize = 48;
+/// Collision-free pose solutions an endpoint collects before it stops restarting.
+pub const POSE_SOLUTIONS: usize = 8;
+/// Seed of pose IK's random restarts (fixed: answers are deterministic).
+pub const POSE_RESTART_SEED: u64 = 0x706f7365;
 /// Uniform approach angles tried per waypoint by path point optimisation: more gives a
 /// better optimum, at four IK solves and one validity check per angle and waypoint.
 pub const OPTIMISE_PHI_GRID: usize = 8;

@@ -4,7 +4,9 @@
 use armplan_api as wire;
 use armplan_api::ProblemCode;
 use armplan_core as core;
-use core::robot::ik::{Constraints, Solver};
+use core::robot::ik::{
+    Constraints, PoseError, PoseTarget, PoseTolerance, Solver, solve_pose_restarts,
+};
 use core::robot::{Joints, JointsError};
 
 use super::plan::{core_elbow, core_shoulder};
@@ -98,6 +100,16 @@ pub fn ik(req: &wire::IkRequest) -> Result<wire::IkResponse, Error> {
     for (i, v) in req.position.iter().enumerate() {
         position(&format!("position[{i}]"), *v)?;
     }
+    if let Some(orientation) = req.orientation {
+        return pose_ik(&robot, req, orientation);
+    }
+    if req.tolerance.is_some() {
+        return Err(Error::field(
+            ProblemCode::InvalidRequest,
+            "tolerance",
+            "tolerance applies to a pose: give orientation too",
+        ));
+    }
     let point = core::math::Point3::from(req.position);
     let solver = Solver::new(&robot);
     let constraints = Constraints {
@@ -166,6 +178,80 @@ pub fn ik(req: &wire::IkRequest) -> Result<wire::IkResponse, Error> {
         }
     }
     Ok(wire::IkResponse { solutions })
+}
+
+/// Distinct pose solutions `/v1/ik` collects before it stops restarting.
+const POSE_IK_SOLUTIONS: usize = 8;
+
+/// Pose IK on the wire: numerical for every arm, from the request's seed (or [`IK_SEEDS`]
+/// spread seeds), then [`core::defaults::POSE_RESTARTS`] random restarts, until
+/// [`POSE_IK_SOLUTIONS`] distinct solutions; no collision check (no scene).
+///
+/// # Errors
+/// `invalid_request` for `phi`, `elbow`, `shoulder` or `phi_grid` with an orientation;
+/// `invalid_position` for a bad orientation; `invalid_params` for a tolerance out of
+/// range; `invalid_joints` for a bad seed.
+fn pose_ik(
+    robot: &core::robot::Robot,
+    req: &wire::IkRequest,
+    orientation: wire::Quaternion,
+) -> Result<wire::IkResponse, Error> {
+    for (field, given) in [
+        ("phi", req.phi.is_some()),
+        ("elbow", req.elbow.is_some()),
+        ("shoulder", req.shoulder.is_some()),
+        ("phi_grid", req.phi_grid.is_some()),
+    ] {
+        if given {
+            return Err(Error::field(
+                ProblemCode::InvalidRequest,
+                field,
+                format!("{field} does not apply to a pose (orientation given)"),
+            ));
+        }
+    }
+    let default = PoseTolerance::default();
+    let tolerance = req.tolerance.clone().unwrap_or_default();
+    let tolerance = PoseTolerance {
+        position: tolerance.position.unwrap_or(default.position),
+        angle: tolerance.angle.unwrap_or(default.angle),
+    };
+    let target = PoseTarget::new(req.position, orientation, tolerance).map_err(|e| {
+        let (code, field) = match &e {
+            PoseError::NotFinite(f) => (ProblemCode::InvalidPosition, (*f).to_owned()),
+            PoseError::TooLarge { index, .. } => {
+                (ProblemCode::InvalidPosition, format!("position[{index}]"))
+            }
+            PoseError::NotUnit { .. } => (ProblemCode::InvalidPosition, "orientation".to_owned()),
+            PoseError::Tolerance { which, .. } => {
+                (ProblemCode::InvalidParams, format!("tolerance.{which}"))
+            }
+        };
+        Error::field(code, field, e.to_string())
+    })?;
+    let seeds = seeds(robot, req.seed.as_deref())?;
+    let mut found = Vec::new();
+    // No solution is an empty list, not an error.
+    let _ = solve_pose_restarts(
+        robot,
+        &target,
+        seeds.iter().map(|s| Joints::from_slice(s)),
+        core::defaults::POSE_RESTARTS,
+        POSE_IK_SOLUTIONS,
+        |_| true,
+        &mut found,
+    );
+    Ok(wire::IkResponse {
+        solutions: found
+            .into_iter()
+            .map(|q| wire::IkSolution {
+                joints: q.to_vec(),
+                phi: None,
+                elbow: None,
+                shoulder: None,
+            })
+            .collect(),
+    })
 }
 
 /// The numerical seeds: the request's (checked against the robot), else [`IK_SEEDS`]

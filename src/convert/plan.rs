@@ -8,6 +8,7 @@ use armplan_core as core;
 use core::math::Short;
 use core::planner::{EndpointError, Method, PlanOutcome, PlanStatus};
 use core::robot::JointsError;
+use core::robot::ik::PoseError;
 
 use super::policy::{DEFAULT_TIMEOUT_MS, DEFAULT_WAIT_MS, MIN_STEP, too_large_position, within};
 use crate::config::Limits;
@@ -28,6 +29,18 @@ pub fn endpoint(e: &wire::Endpoint) -> core::planner::Endpoint {
             elbow: elbow.map(core_elbow),
             shoulder: shoulder.map(core_shoulder),
         },
+        wire::Endpoint::Pose { pose, tolerance } => {
+            let default = core::robot::ik::PoseTolerance::default();
+            let tolerance = tolerance.clone().unwrap_or_default();
+            core::planner::Endpoint::Pose {
+                position: pose.position,
+                orientation: pose.orientation,
+                tolerance: core::robot::ik::PoseTolerance {
+                    position: tolerance.position.unwrap_or(default.position),
+                    angle: tolerance.angle.unwrap_or(default.angle),
+                },
+            }
+        }
     }
 }
 
@@ -247,10 +260,39 @@ pub fn endpoint_error(which: &str, e: &EndpointError) -> Error {
             format!("{which}.position"),
             format!("the {which} position has no IK solution within the limits: {ik}"),
         ),
+        EndpointError::PoseUnreachable(ik) => Error::field(
+            ProblemCode::Unreachable,
+            format!("{which}.pose"),
+            format!(
+                "no IK solution within the limits reaches the {which} pose within its tolerance: {ik}"
+            ),
+        ),
+        EndpointError::Pose(p) => pose_error(which, p),
         EndpointError::BranchUnsupported => {
             Error::field(ProblemCode::InvalidRequest, which, e.to_string())
         }
     }
+}
+
+/// A malformed pose endpoint: `invalid_position` naming `{which}.pose.position[i]` or
+/// `{which}.pose.orientation`, or `invalid_params` naming `{which}.tolerance.position` or
+/// `{which}.tolerance.angle`.
+fn pose_error(which: &str, e: &PoseError) -> Error {
+    let (code, field) = match e {
+        PoseError::NotFinite(f) => (ProblemCode::InvalidPosition, format!("{which}.pose.{f}")),
+        PoseError::TooLarge { index, .. } => (
+            ProblemCode::InvalidPosition,
+            format!("{which}.pose.position[{index}]"),
+        ),
+        PoseError::NotUnit { .. } => (
+            ProblemCode::InvalidPosition,
+            format!("{which}.pose.orientation"),
+        ),
+        PoseError::Tolerance { which: t, .. } => {
+            (ProblemCode::InvalidParams, format!("{which}.tolerance.{t}"))
+        }
+    };
+    Error::field(code, field, format!("the {which} pose: {e}"))
 }
 
 /// A planned path on the wire.

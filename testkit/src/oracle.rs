@@ -264,9 +264,19 @@ impl Arm {
 
     /// The origins of frames `0..=dof` (frame 0 the world origin) for `q`.
     pub fn origins(&self, q: &[f64]) -> Vec<V3> {
+        self.frames(q).into_iter().map(|(_, p)| p).collect()
+    }
+
+    /// The rotation of the last frame for `q`.
+    pub fn tip_rotation(&self, q: &[f64]) -> M3 {
+        self.frames(q).last().expect("frame 0 is always there").0
+    }
+
+    /// The frames `0..=dof` (rotation, origin) for `q`.
+    fn frames(&self, q: &[f64]) -> Vec<(M3, V3)> {
         let mut rot = I3;
         let mut pos: V3 = [0.0; 3];
-        let mut out = vec![pos];
+        let mut out = vec![(rot, pos)];
         for (j, &qi) in self.joints.iter().zip(q) {
             let theta = qi + j.theta_offset;
             match self.convention {
@@ -283,7 +293,7 @@ impl Arm {
                     rot = mul(&rot, &rot_x(j.alpha));
                 }
             }
-            out.push(pos);
+            out.push((rot, pos));
         }
         out
     }
@@ -390,6 +400,14 @@ impl Robot {
         match self {
             Robot::Dh(a) => a.end_effector(q),
             Robot::Urdf(u) => u.end_effector(q),
+        }
+    }
+
+    /// The end effector's rotation: the last DH frame's, or the URDF tip link's.
+    pub fn tip_rotation(&self, q: &[f64]) -> M3 {
+        match self {
+            Robot::Dh(a) => a.tip_rotation(q),
+            Robot::Urdf(u) => u.link_poses(q)[u.tip].rot,
         }
     }
 
@@ -848,8 +866,53 @@ impl Oracle {
         self.verify_joints(&qs)
     }
 
+    /// Whether configuration `q` puts the end effector at the wire pose `pose` within the
+    /// wire `tolerance` (defaults 0.001 and 0.01 rad), with `slack` added to the position
+    /// tolerance for rounding.
+    ///
+    /// # Errors
+    /// How far the pose is off.
+    pub fn verify_pose(
+        &self,
+        q: &[f64],
+        pose: &Value,
+        tolerance: &Value,
+        slack: f64,
+    ) -> Result<(), String> {
+        let p = v3(&pose["position"], "pose.position")?;
+        let o: Vec<f64> = pose["orientation"]
+            .as_array()
+            .ok_or("pose.orientation: not an array")?
+            .iter()
+            .filter_map(Value::as_f64)
+            .collect();
+        let o: [f64; 4] = o
+            .try_into()
+            .map_err(|_| "pose.orientation: not four numbers")?;
+        let tol_p = tolerance["position"].as_f64().unwrap_or(0.001);
+        let tol_a = tolerance["angle"].as_f64().unwrap_or(0.01);
+        let e = self.arm.end_effector(q);
+        let dp = norm(sub(e, p));
+        if dp > tol_p + slack {
+            return Err(format!(
+                "the pose's origin is {dp} from the target (> {tol_p})"
+            ));
+        }
+        // The angle of R_target^T R: acos((trace - 1) / 2).
+        let r = mul(&transpose(&quaternion_matrix(o)), &self.arm.tip_rotation(q));
+        let c = ((r[0][0] + r[1][1] + r[2][2] - 1.0) / 2.0).clamp(-1.0, 1.0);
+        let angle = c.acos();
+        if angle > tol_a + 1e-7 {
+            return Err(format!(
+                "the pose's orientation is {angle} rad from the target (> {tol_a})"
+            ));
+        }
+        Ok(())
+    }
+
     /// As [`Oracle::verify`], and the path starts at `start` (`{"joints"}`) and ends at
-    /// `goal` (`{"joints"}` or `{"position"}`; a position within `position_tolerance`).
+    /// `goal` (`{"joints"}`, `{"position"}` within `position_tolerance`, or `{"pose"}`
+    /// within its tolerance, [`Oracle::verify_pose`]).
     ///
     /// # Errors
     /// What is wrong.
@@ -874,6 +937,8 @@ impl Oracle {
             if !close(last, &goal_q) {
                 return Err(format!("the path ends at {last:?}, not {goal_q:?}"));
             }
+        } else if let Some(pose) = goal.get("pose") {
+            self.verify_pose(last, pose, &goal["tolerance"], position_tolerance)?;
         } else {
             let p = v3(&goal["position"], "goal.position")?;
             let e = self.arm.end_effector(last);

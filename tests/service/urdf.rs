@@ -186,3 +186,98 @@ async fn bad_urdf_documents_are_typed_errors_naming_the_element() {
     let r = call(&app, "POST", "/v1/scenes", Some(&mixed)).await;
     assert_eq!(r.status, 422, "{:?}", r.body);
 }
+
+/// The wire pose of the Panda's tip at `q`, as `/v1/fk` reports it.
+async fn tip_pose(app: &axum::Router, q: &[f64]) -> Value {
+    let fk = call(
+        app,
+        "POST",
+        "/v1/fk",
+        Some(&json!({"robot": "panda", "joints": q})),
+    )
+    .await;
+    assert_eq!(fk.status, 200, "{:?}", fk.body);
+    let tip = fk.body["links"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["name"] == "panda_link7")
+        .expect("the tip link is reported")
+        .clone();
+    json!({"position": tip["origin"], "orientation": tip["rotation"]})
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn panda_pose_goals_end_at_the_pose_and_are_certified() {
+    let (app, _state) = service(config(None));
+    let scene = panda_table(300);
+    let created = call(&app, "POST", "/v1/scenes", Some(&scene)).await;
+    assert!(created.status.is_success(), "{:?}", created.body);
+    let id = created.body["scene_id"].as_str().unwrap().to_owned();
+    let oracle = Oracle::new(&scene).unwrap();
+    let mut rng = armplan_testkit::rng::Rng(29);
+    let mut found = 0;
+    for i in 0..5 {
+        let q = armplan_testkit::fixtures::free_config(&oracle, &mut rng, 0.02);
+        let mut goal = json!({"pose": tip_pose(&app, &q).await});
+        if i % 2 == 1 {
+            goal["tolerance"] = json!({"position": 0.002, "angle": 0.02});
+        }
+        let body = json!({"scene_id": id, "start": {"joints": READY}, "goal": goal});
+        let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
+        assert_eq!(r.status, 200, "{:?}", r.body);
+        if r.body["status"] != "found" {
+            continue;
+        }
+        found += 1;
+        if let Err(e) = oracle.verify_query(&r.body["path"], &json!({"joints": READY}), &goal, 1e-9)
+        {
+            panic!("pose goal {i}: {e}\n{}", r.body["path"]);
+        }
+    }
+    assert!(found >= 3, "only {found} of 5 pose goals found");
+
+    // Pose IK on /v1/ik: every solution reaches the pose (by the oracle's own FK).
+    let pose = tip_pose(&app, &READY).await;
+    let ik =
+        json!({"robot": "panda", "position": pose["position"], "orientation": pose["orientation"]});
+    let r = call(&app, "POST", "/v1/ik", Some(&ik)).await;
+    assert_eq!(r.status, 200, "{:?}", r.body);
+    let solutions = r.body["solutions"].as_array().unwrap();
+    assert!(solutions.len() >= 2, "{:?}", r.body);
+    for s in solutions {
+        let q: Vec<f64> = serde_json::from_value(s["joints"].clone()).unwrap();
+        oracle.verify_pose(&q, &pose, &Value::Null, 1e-9).unwrap();
+    }
+
+    // Far out of reach: unreachable, naming the pose; malformed poses name the member.
+    let far = json!({"position": [3.0, 0.0, 0.5], "orientation": [1.0, 0.0, 0.0, 0.0]});
+    let cases = [
+        (json!({"pose": far}), 422, "unreachable", "goal.pose"),
+        (
+            json!({"pose": {"position": [0.5, 0.0, 0.5], "orientation": [0.0, 0.0, 0.0, 0.0]}}),
+            422,
+            "invalid_position",
+            "goal.pose.orientation",
+        ),
+        (
+            json!({"pose": pose, "tolerance": {"angle": 4.0}}),
+            422,
+            "invalid_params",
+            "goal.tolerance.angle",
+        ),
+        (
+            json!({"position": [0.5, 0.0, 0.5], "tolerance": {"angle": 0.1}}),
+            422,
+            "invalid_request",
+            "goal",
+        ),
+    ];
+    for (goal, status, code, field) in cases {
+        let body = json!({"scene_id": id, "start": {"joints": READY}, "goal": goal});
+        let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
+        assert_eq!(r.status, status, "{goal}: {:?}", r.body);
+        assert_eq!(r.code(), code, "{goal}: {:?}", r.body);
+        assert!(r.field().starts_with(field), "{goal}: {:?}", r.body);
+    }
+}

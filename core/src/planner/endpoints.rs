@@ -1,14 +1,14 @@
-//! Endpoint resolution: a start or goal (joints, or a Cartesian point with optional
-//! approach angle and branch) becomes the configurations it may take, each paired with the
+//! Endpoint resolution: a start or goal (joints, a Cartesian point with optional approach
+//! angle and branch, or an end-effector pose) becomes the configurations it may take, each paired with the
 //! roadmap node it is meant to connect to, plus configurations of its own for the
 //! fallbacks. Rejections are typed ([`EndpointError`]).
 
 use super::outcome::EndpointError;
 use super::{Endpoint, Prepared};
-use crate::defaults::{ENDPOINT_PHI_GRID, NULL_MOTION_TOLERANCE};
+use crate::defaults::{ENDPOINT_PHI_GRID, NULL_MOTION_TOLERANCE, POSE_RESTARTS, POSE_SOLUTIONS};
 use crate::geometry::MAX_COORDINATE;
 use crate::math::{Point3, wrap_angle};
-use crate::robot::ik::{Constraints, IkError};
+use crate::robot::ik::{Constraints, IkError, PoseTarget, solve_pose, solve_pose_restarts};
 use crate::robot::{Joints, joint_distance};
 
 /// A configuration an endpoint may take, with the roadmap node it is meant to connect to.
@@ -168,7 +168,81 @@ pub(super) fn resolve(prep: &Prepared, e: &Endpoint, k: usize) -> Result<Resolve
                 free,
             })
         }
+        Endpoint::Pose {
+            position,
+            orientation,
+            tolerance,
+        } => {
+            let target = PoseTarget::new(*position, *orientation, *tolerance)?;
+            resolve_pose(prep, &target, k)
+        }
     }
+}
+
+/// A pose endpoint: pose IK from every nearby node's configuration (each valid solution a
+/// candidate for that node), then from the middle of the limits and random restarts for
+/// configurations of its own, until [`POSE_SOLUTIONS`] collision-free ones are found or
+/// [`POSE_RESTARTS`] restarts are spent.
+///
+/// # Errors
+/// [`EndpointError::PoseUnreachable`] when no solve met the tolerance, else
+/// [`EndpointError::InCollision`] when every solution collides.
+///
+/// # Complexity
+/// `O((k x sheets + restarts) x pose IK)`; restarts stop at the wanted count.
+fn resolve_pose(prep: &Prepared, target: &PoseTarget, k: usize) -> Result<Resolved, EndpointError> {
+    let checker = &prep.checker;
+    let robot = checker.robot();
+    let p = target.position;
+    let mut candidates = Vec::new();
+    let mut reachable = false;
+    let mut last = IkError::Unreachable;
+    for pt in nearby_points(prep, &p, k) {
+        let pos = Point3::from(prep.roadmap.points()[pt]);
+        for n in prep.nodes_of_point(pt) {
+            match solve_pose(robot, target, prep.roadmap.node_config(n)) {
+                Ok(q) => {
+                    reachable = true;
+                    if checker.is_valid(&q) {
+                        candidates.push(Candidate {
+                            config: q,
+                            node: n as u32,
+                            estimate: (pos - p).norm() as f32,
+                        });
+                    }
+                }
+                Err(e) => last = e,
+            }
+        }
+    }
+    let mut free = Vec::new();
+    let seeds = std::iter::once(robot.mid_limits());
+    let solved = solve_pose_restarts(
+        robot,
+        target,
+        seeds,
+        POSE_RESTARTS,
+        POSE_SOLUTIONS,
+        |q| checker.is_valid(q),
+        &mut free,
+    );
+    match solved {
+        Ok(()) => reachable = true,
+        Err(e) if !reachable => last = e,
+        Err(_) => {}
+    }
+    if candidates.is_empty() && free.is_empty() {
+        return Err(if reachable {
+            EndpointError::InCollision
+        } else {
+            EndpointError::PoseUnreachable(last)
+        });
+    }
+    Ok(Resolved {
+        fixed: None,
+        candidates,
+        free,
+    })
 }
 
 /// The configuration to stay at when the query is a null motion: start and goal the same
@@ -208,22 +282,36 @@ pub(super) fn null_motion(
             {
                 s.any_config()
             }
+            // A pose against a point or a pose: stay when the start's configuration
+            // already reaches the goal.
+            (Endpoint::Pose { .. }, _) | (_, Endpoint::Pose { .. }) => {
+                s.any_config().filter(|q| reaches(prep, q, goal))
+            }
             _ => None,
         },
     }
 }
 
-/// Whether configuration `q` is a solution of the Cartesian endpoint `e` (its point
-/// within [`NULL_MOTION_TOLERANCE`], its approach angle and branch when given).
+/// Whether configuration `q` is a solution of the Cartesian endpoint `e`: a point within
+/// [`NULL_MOTION_TOLERANCE`] (its approach angle and branch when given), or a pose within
+/// its own tolerance.
 fn reaches(prep: &Prepared, q: &Joints, e: &Endpoint) -> bool {
-    let Endpoint::Position {
-        point,
-        phi,
-        elbow,
-        shoulder,
-    } = e
-    else {
-        return false;
+    let (point, phi, elbow, shoulder) = match e {
+        Endpoint::Joints(_) => return false,
+        Endpoint::Pose {
+            position,
+            orientation,
+            tolerance,
+        } => {
+            return PoseTarget::new(*position, *orientation, *tolerance)
+                .is_ok_and(|t| t.reached_by(prep.checker.robot(), q));
+        }
+        Endpoint::Position {
+            point,
+            phi,
+            elbow,
+            shoulder,
+        } => (point, phi, elbow, shoulder),
     };
     let robot = prep.checker.robot();
     if (robot.end_effector(q) - Point3::from(*point)).norm() > NULL_MOTION_TOLERANCE {

@@ -23,7 +23,7 @@ use crate::collision::{CollisionChecker, CollisionError};
 use crate::defaults;
 use crate::math::Real;
 use crate::roadmap::{self, BuildError, Roadmap};
-use crate::robot::ik::{Elbow, Shoulder, Solver};
+use crate::robot::ik::{Elbow, PoseTolerance, Shoulder, Solver};
 use crate::scene::Scene;
 use crate::spatial::PointIndex;
 use crate::termination::Termination;
@@ -44,6 +44,16 @@ pub enum Endpoint {
         elbow: Option<Elbow>,
         /// Shoulder branch.
         shoulder: Option<Shoulder>,
+    },
+    /// An end-effector pose (the last DH frame, or the URDF tip link); the planner solves
+    /// it by numerical IK with restarts and chooses among the collision-free solutions.
+    Pose {
+        /// Target origin.
+        position: [Real; 3],
+        /// Target orientation, quaternion `[w, x, y, z]` (unit norm within 1e-3).
+        orientation: [Real; 4],
+        /// How close the reached pose must be.
+        tolerance: PoseTolerance,
     },
 }
 

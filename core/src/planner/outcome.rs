@@ -2,7 +2,7 @@
 
 use crate::math::Real;
 use crate::robot::JointsError;
-use crate::robot::ik::IkError;
+use crate::robot::ik::{IkError, PoseError};
 
 /// Why a start or goal cannot be used.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -28,6 +28,12 @@ pub enum EndpointError {
     /// No IK solution reaches the position (with the given approach angle/branch).
     #[error("unreachable: {0}")]
     Unreachable(IkError),
+    /// No IK solution reaches the pose within its tolerance (seeds and restarts spent).
+    #[error("unreachable pose: {0}")]
+    PoseUnreachable(IkError),
+    /// A malformed pose (non-finite, not a unit quaternion, tolerance out of range).
+    #[error(transparent)]
+    Pose(#[from] PoseError),
     /// Approach angle or branch given for a robot without the analytic IK family.
     #[error("phi, elbow and shoulder apply only to robots of the paper's arm family")]
     BranchUnsupported,

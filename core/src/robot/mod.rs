@@ -533,13 +533,10 @@ impl Robot {
         Self::new(Convention::Modified, joints, &[1.0]).expect("the preset is valid")
     }
 
-    /// A built-in DH robot by name (`"pi-5dof"`), or `None`. The URDF presets are in
-    /// [`preset`].
+    /// A built-in robot by name ([`preset::NAMES`]: `"pi-5dof"`, `"panda"`, `"ur5"`), or
+    /// `None`; the same as [`preset()`].
     pub fn preset(name: &str) -> Option<Self> {
-        match name {
-            PI_5DOF => Some(Self::pi_5dof()),
-            _ => None,
-        }
+        preset::preset(name)
     }
 
     /// Degrees of freedom (joints).

@@ -57,7 +57,8 @@ pub fn preset(name: &str) -> Option<Robot> {
                 .get_or_init(|| from_documents(UR5_URDF, UR5_SRDF))
                 .clone(),
         ),
-        _ => Robot::preset(name),
+        super::PI_5DOF => Some(Robot::pi_5dof()),
+        _ => None,
     }
 }
 
