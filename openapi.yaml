@@ -276,27 +276,33 @@ paths:
                   value:
                     {
                       "status": "ready",
-                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "scene_id": "cc87ee0a16c4d27644689391660150a4",
                       "stats": {
-                        "candidate_edges": 32107,
-                        "components": 3,
+                        "candidate_edges": 32011,
+                        "components": 4,
                         "engine": "dijkstra",
-                        "kept_edges": 25383,
-                        "largest_component": 3996,
-                        "nodes": 3998,
+                        "kept_edges": 26409,
+                        "largest_component": 3992,
+                        "nodes": 3997,
                         "points": 2000,
-                        "self_motion_edges": 1116,
-                        "table_bytes": 95904024,
+                        "self_motion_edges": 1329,
+                        "table_bytes": 95856054,
                         "timing_ms": {
-                          "continuation": 79.3164,
-                          "delaunay": 14.2309,
-                          "edges": 77.1186,
-                          "sampling": 2.0107,
-                          "tables": 1179.543,
-                          "total": 1352.2203
+                          "continuation": 124.5792,
+                          "delaunay": 20.3257,
+                          "edges": 155.4714,
+                          "sampling": 2.4337,
+                          "tables": 1300.7744,
+                          "total": 1603.587
                         }
                       },
                       "robot": {
+                        "always_colliding": [
+                          [
+                            "link0",
+                            "link2"
+                          ]
+                        ],
                         "collision_shapes": 5,
                         "joint_names": [
                           "joint1",
@@ -305,7 +311,7 @@ paths:
                           "joint4",
                           "joint5"
                         ],
-                        "self_collision_pairs": 0
+                        "self_collision_pairs": 5
                       }
                     }
         '202':
@@ -333,8 +339,14 @@ paths:
                   value:
                     {
                       "status": "building",
-                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "scene_id": "cc87ee0a16c4d27644689391660150a4",
                       "robot": {
+                        "always_colliding": [
+                          [
+                            "link0",
+                            "link2"
+                          ]
+                        ],
                         "collision_shapes": 5,
                         "joint_names": [
                           "joint1",
@@ -343,7 +355,7 @@ paths:
                           "joint4",
                           "joint5"
                         ],
-                        "self_collision_pairs": 0
+                        "self_collision_pairs": 5
                       }
                     }
         '400': {$ref: '#/components/responses/MalformedJson'}
@@ -377,27 +389,33 @@ paths:
                   value:
                     {
                       "status": "ready",
-                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "scene_id": "cc87ee0a16c4d27644689391660150a4",
                       "stats": {
-                        "candidate_edges": 32107,
-                        "components": 3,
+                        "candidate_edges": 32011,
+                        "components": 4,
                         "engine": "dijkstra",
-                        "kept_edges": 25383,
-                        "largest_component": 3996,
-                        "nodes": 3998,
+                        "kept_edges": 26409,
+                        "largest_component": 3992,
+                        "nodes": 3997,
                         "points": 2000,
-                        "self_motion_edges": 1116,
-                        "table_bytes": 95904024,
+                        "self_motion_edges": 1329,
+                        "table_bytes": 95856054,
                         "timing_ms": {
-                          "continuation": 79.3164,
-                          "delaunay": 14.2309,
-                          "edges": 77.1186,
-                          "sampling": 2.0107,
-                          "tables": 1179.543,
-                          "total": 1352.2203
+                          "continuation": 124.5792,
+                          "delaunay": 20.3257,
+                          "edges": 155.4714,
+                          "sampling": 2.4337,
+                          "tables": 1300.7744,
+                          "total": 1603.587
                         }
                       },
                       "robot": {
+                        "always_colliding": [
+                          [
+                            "link0",
+                            "link2"
+                          ]
+                        ],
                         "collision_shapes": 5,
                         "joint_names": [
                           "joint1",
@@ -406,7 +424,7 @@ paths:
                           "joint4",
                           "joint5"
                         ],
-                        "self_collision_pairs": 0
+                        "self_collision_pairs": 5
                       },
                       "scene": {
                         "robot": "pi-5dof",
@@ -441,7 +459,7 @@ paths:
                   value:
                     {
                       "status": "building",
-                      "scene_id": "1c769003103dfe13dca88fb5475dc309",
+                      "scene_id": "c028a41664e416fd770679d760d14fe5",
                       "robot": {
                         "collision_shapes": 6,
                         "joint_names": [
@@ -452,7 +470,7 @@ paths:
                           "joint5",
                           "joint6"
                         ],
-                        "self_collision_pairs": 0
+                        "self_collision_pairs": 10
                       },
                       "scene": {
                         "robot": {
@@ -557,7 +575,7 @@ paths:
                   value:
                     {
                       "status": "failed",
-                      "scene_id": "6c9c6a96189023e8b20ef473acdd643a",
+                      "scene_id": "88164b06a699b096351bc31ef6a4b6e3",
                       "error": {
                         "type": "urn:armplan:problem:scene_failed",
                         "title": "Scene build failed",
@@ -566,6 +584,12 @@ paths:
                         "code": "scene_failed"
                       },
                       "robot": {
+                        "always_colliding": [
+                          [
+                            "link0",
+                            "link2"
+                          ]
+                        ],
                         "collision_shapes": 5,
                         "joint_names": [
                           "joint1",
@@ -574,7 +598,7 @@ paths:
                           "joint4",
                           "joint5"
                         ],
-                        "self_collision_pairs": 0
+                        "self_collision_pairs": 5
                       },
                       "scene": {
                         "robot": "pi-5dof",
@@ -650,11 +674,15 @@ paths:
                   x-file: api/examples/response-roadmap.json
                   value:
                     {
-                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "scene_id": "cc87ee0a16c4d27644689391660150a4",
                       "edges": [
                         [
                           0,
                           1
+                        ],
+                        [
+                          4,
+                          5
                         ]
                       ],
                       "nodes": [
@@ -682,10 +710,10 @@ paths:
                         },
                         {
                           "joints": [
-                            -0.1052,
-                            0.7069,
-                            -1.9559,
-                            -3.267,
+                            -1.9784,
+                            1.7964,
+                            -1.4423,
+                            -4.0847,
                             0.0
                           ],
                           "point": 1,
@@ -693,10 +721,10 @@ paths:
                         },
                         {
                           "joints": [
-                            3.0364,
-                            1.2765,
-                            2.5362,
-                            -0.0821,
+                            1.1632,
+                            0.5458,
+                            1.6687,
+                            0.5344,
                             0.0
                           ],
                           "point": 1,
@@ -704,10 +732,10 @@ paths:
                         },
                         {
                           "joints": [
-                            1.7607,
-                            1.6941,
-                            -1.4692,
-                            -3.7592,
+                            -0.0564,
+                            2.4627,
+                            -0.4796,
+                            0.7658,
                             0.0
                           ],
                           "point": 2,
@@ -715,10 +743,10 @@ paths:
                         },
                         {
                           "joints": [
-                            1.7607,
-                            2.2,
-                            2.7681,
-                            0.3333,
+                            -0.0564,
+                            0.864,
+                            2.3055,
+                            -1.5987,
                             0.0
                           ],
                           "point": 2,
@@ -732,19 +760,19 @@ paths:
                           13.4529
                         ],
                         [
-                          0.5661,
-                          -0.0598,
-                          2.6976
+                          -1.2761,
+                          -2.9556,
+                          15.1808
                         ],
                         [
-                          -1.2673,
-                          6.592,
-                          12.7296
+                          -17.4783,
+                          0.9876,
+                          17.7787
                         ]
                       ],
                       "totals": {
-                        "edges": 25383,
-                        "nodes": 3998,
+                        "edges": 26409,
+                        "nodes": 3997,
                         "points": 2000
                       },
                       "truncated": true
@@ -2218,6 +2246,14 @@ components:
           minItems: 1
           maxItems: 12
         link_radius: {$ref: '#/components/schemas/LinkRadius'}
+        self_collision:
+          description: |
+            Check the link capsules against each other: every pair with at least one link
+            between them, except pairs the links in between are too short to keep apart
+            (they touch in every configuration; reported in `robot.always_colliding`).
+            `false`: no self-collision checks (the model before this check existed).
+          type: boolean
+          default: true
     Convention:
       description: |
         `modified` (Craig): `T_i = Rx(alpha) Dx(a) Rz(theta) Dz(d)`, rows

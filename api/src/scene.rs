@@ -96,6 +96,7 @@ struct RobotObject {
     tip_link: Option<String>,
     #[serde(default)]
     meshes: std::collections::BTreeMap<String, String>,
+    self_collision: Option<bool>,
 }
 
 impl RobotObject {
@@ -106,6 +107,7 @@ impl RobotObject {
                     (self.convention.is_some(), "convention"),
                     (self.joints.is_some(), "joints"),
                     (self.link_radius.is_some(), "link_radius"),
+                    (self.self_collision.is_some(), "self_collision"),
                 ] {
                     if given {
                         return Err(E::custom(format!(
@@ -142,6 +144,7 @@ impl RobotObject {
                     link_radius: self
                         .link_radius
                         .ok_or_else(|| E::missing_field("link_radius"))?,
+                    self_collision: self.self_collision,
                 }))
             }
         }
@@ -210,6 +213,11 @@ pub struct DhRobot {
     /// segment from frame `i` to frame `i + 1` (frame 0 is the world origin, the base
     /// column), so a list has one radius per joint. Robot units, `>= 0`.
     pub link_radius: LinkRadius,
+    /// Check self-collision between links with at least one link between them (pairs
+    /// whose links in between are too short to keep them apart touch in every
+    /// configuration and are not checked). Optional; default `true`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub self_collision: Option<bool>,
 }
 
 /// Which Denavit-Hartenberg convention a table is written in.

@@ -323,7 +323,7 @@ mod strictness {
     }
 
     #[test]
-    fn endpoints_are_joints_or_position_never_both() {
+    fn endpoints_are_joints_position_or_pose_never_two() {
         let parse = |v: Value| serde_json::from_value::<Endpoint>(v).map_err(|e| e.to_string());
         assert_eq!(
             parse(serde_json::json!({"joints": [0.5, 1]})),
@@ -341,11 +341,31 @@ mod strictness {
             })
         );
         let both = parse(serde_json::json!({"joints": [0], "position": [1, 2, 3]})).unwrap_err();
-        assert!(both.contains("both"), "{both}");
+        assert!(both.contains("more than one"), "{both}");
+        let pose = serde_json::json!({"position": [1, 2, 3], "orientation": [1, 0, 0, 0]});
+        let both = parse(serde_json::json!({"joints": [0], "pose": pose})).unwrap_err();
+        assert!(both.contains("more than one"), "{both}");
         let neither = parse(serde_json::json!({})).unwrap_err();
-        assert!(neither.contains("neither"), "{neither}");
+        assert!(neither.contains("none of"), "{neither}");
         let hint = parse(serde_json::json!({"joints": [0], "phi": 1})).unwrap_err();
         assert!(hint.contains("apply to a `position`"), "{hint}");
+        let hint = parse(serde_json::json!({"pose": pose, "elbow": "up"})).unwrap_err();
+        assert!(hint.contains("apply to a `position`"), "{hint}");
+        let loose = parse(serde_json::json!({"joints": [0], "tolerance": {}})).unwrap_err();
+        assert!(loose.contains("applies to a `pose`"), "{loose}");
+        assert_eq!(
+            parse(serde_json::json!({"pose": pose, "tolerance": {"angle": 0.1}})),
+            Ok(Endpoint::Pose {
+                pose: armplan_api::Pose {
+                    position: [1.0, 2.0, 3.0],
+                    orientation: [1.0, 0.0, 0.0, 0.0]
+                },
+                tolerance: Some(armplan_api::PoseTolerance {
+                    position: None,
+                    angle: Some(0.1)
+                })
+            })
+        );
         let typo = parse(serde_json::json!({"postion": [1, 2, 3]})).unwrap_err();
         assert!(typo.contains("unknown field `postion`"), "{typo}");
         let branch =

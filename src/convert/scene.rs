@@ -250,22 +250,32 @@ pub fn robot(r: &wire::Robot, at: &str) -> Result<core::robot::Robot, Error> {
                     "link_radius is an empty list; give one radius, or one per link",
                 ));
             }
-            core::robot::Robot::new(convention, joints, &radii).map_err(|e| {
-                let field = match &e {
-                    RobotError::NoJoints | RobotError::TooManyJoints { .. } => join(at, "joints"),
-                    RobotError::NotFinite { field } | RobotError::OutOfRange { field, .. } => {
-                        join(at, field)
+            core::robot::Robot::new(convention, joints, &radii)
+                .map_err(|e| {
+                    let field = match &e {
+                        RobotError::NoJoints | RobotError::TooManyJoints { .. } => {
+                            join(at, "joints")
+                        }
+                        RobotError::NotFinite { field } | RobotError::OutOfRange { field, .. } => {
+                            join(at, field)
+                        }
+                        RobotError::LimitsInverted { joint, .. } => {
+                            join(at, &format!("joints[{joint}].min"))
+                        }
+                        RobotError::RadiusCount { .. } => join(at, "link_radius"),
+                        RobotError::MissingMesh { .. } | RobotError::TooManyShapes { .. } => {
+                            at.to_string()
+                        }
+                    };
+                    Error::field(ProblemCode::InvalidRobot, field, e.to_string())
+                })
+                .map(|r| {
+                    if dh.self_collision == Some(false) {
+                        r.without_self_collision()
+                    } else {
+                        r
                     }
-                    RobotError::LimitsInverted { joint, .. } => {
-                        join(at, &format!("joints[{joint}].min"))
-                    }
-                    RobotError::RadiusCount { .. } => join(at, "link_radius"),
-                    RobotError::MissingMesh { .. } | RobotError::TooManyShapes { .. } => {
-                        at.to_string()
-                    }
-                };
-                Error::field(ProblemCode::InvalidRobot, field, e.to_string())
-            })
+                })
         }
     }
 }

@@ -10,13 +10,14 @@
 //! - every segment is interpolated linearly in joint space so that no joint moves more
 //!   than the oracle's step (default [`DEFAULT_STEP`] rad) between samples, and every
 //!   sample (waypoints included) is within limits, keeps each link shape (radius plus
-//!   the scene's margin) clear of every obstacle (tolerance [`CLEARANCE_TOLERANCE`]) and,
-//!   for a URDF robot, is free of self-collision (a checked link pair closer than
-//!   `-CLEARANCE_TOLERANCE`; the message names the two links, the segment or waypoint
-//!   and the depth).
+//!   the scene's margin) clear of every obstacle (tolerance [`CLEARANCE_TOLERANCE`]) and
+//!   free of self-collision (a checked link pair closer than `-CLEARANCE_TOLERANCE`; the
+//!   message names the two links, the segment or waypoint and the depth). DH arms check
+//!   capsule pairs with a link between them ([`Arm::self_pairs`]), URDF arms the pairs of
+//!   [`crate::urdf`].
 //!
 //! [`Oracle::verify_query`] also checks that the path starts at the query's start and ends
-//! at its goal (joints, or an end-effector position).
+//! at its goal (joints, an end-effector position, or a pose).
 //!
 //! Nothing here calls `armplan-core`.
 //!
@@ -173,6 +174,9 @@ pub struct Arm {
     pub joints: Vec<Joint>,
     /// One radius per link.
     pub radii: Vec<f64>,
+    /// Whether link pairs are checked against each other (the wire's `self_collision`,
+    /// default true).
+    pub self_collision: bool,
 }
 
 /// The paper's arm (`pi-5dof`): modified DH `(alpha, a, d, min, max)` per joint, cm, link
@@ -205,6 +209,7 @@ impl Arm {
                 })
                 .collect(),
             radii: vec![1.0; 5],
+            self_collision: true,
         }
     }
 
@@ -254,12 +259,52 @@ impl Arm {
             convention,
             joints,
             radii,
+            self_collision: robot["self_collision"].as_bool().unwrap_or(true),
         })
     }
 
     /// Number of joints.
     pub fn dof(&self) -> usize {
         self.joints.len()
+    }
+
+    /// The link pairs checked for self-collision: links `i < k` with a link between them
+    /// (`k >= i + 2`), except those that touch in every configuration because the links
+    /// between them are shorter in all than `r_i + r_k` (lengths measured as the distances
+    /// between consecutive frame origins at the zero configuration, which DH keeps fixed).
+    pub fn self_pairs(&self) -> Vec<(usize, usize)> {
+        if !self.self_collision {
+            return Vec::new();
+        }
+        let o = self.origins(&vec![0.0; self.dof()]);
+        let len: Vec<f64> = o.windows(2).map(|w| norm(sub(w[1], w[0]))).collect();
+        let mut out = Vec::new();
+        for i in 0..self.dof() {
+            for k in i + 2..self.dof() {
+                let between: f64 = len[i + 1..k].iter().sum();
+                if between > self.radii[i] + self.radii[k] + 1e-12 {
+                    out.push((i, k));
+                }
+            }
+        }
+        out
+    }
+
+    /// The smallest surface distance between the links of a checked pair at `q`, with
+    /// the pair; `None` without pairs.
+    pub fn self_distance(&self, q: &[f64]) -> Option<(f64, usize, usize)> {
+        let p = self.origins(q);
+        self.self_pairs()
+            .into_iter()
+            .map(|(i, k)| {
+                let capsule = Solid::Capsule(p[i], p[i + 1], self.radii[i]);
+                (
+                    segment_distance(&capsule, p[k], p[k + 1]) - self.radii[k],
+                    i,
+                    k,
+                )
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
     }
 
     /// The origins of frames `0..=dof` (frame 0 the world origin) for `q`.
@@ -814,27 +859,38 @@ impl Oracle {
     }
 
     /// The smallest distance between two links of a checked pair (no margin); `INFINITY`
-    /// for a DH arm or without pairs.
+    /// without pairs.
     pub fn self_clearance(&self, q: &[f64]) -> f64 {
         match &self.arm {
-            Robot::Dh(_) => f64::INFINITY,
+            Robot::Dh(a) => a.self_distance(q).map_or(f64::INFINITY, |d| d.0),
             Robot::Urdf(u) => u.self_distance(&u.shapes(q)).map_or(f64::INFINITY, |d| d.0),
         }
     }
 
     /// The deepest self-collision of `q` (distance below `-CLEARANCE_TOLERANCE`), if any.
     pub fn self_collision(&self, q: &[f64]) -> Option<SelfCollision> {
-        let u = self.arm.as_urdf()?;
-        self_hit(u, &u.shapes(q))
+        match &self.arm {
+            Robot::Dh(a) => {
+                let (d, i, k) = a.self_distance(q)?;
+                (d < -CLEARANCE_TOLERANCE).then(|| SelfCollision {
+                    link_a: format!("link{i}"),
+                    link_b: format!("link{k}"),
+                    distance: d,
+                })
+            }
+            Robot::Urdf(u) => self_hit(u, &u.shapes(q)),
+        }
     }
 
-    /// Whether `q` is within limits, clear of every obstacle and (URDF) of itself.
+    /// Whether `q` is within limits, clear of every obstacle and of itself.
     pub fn config_valid(&self, q: &[f64]) -> bool {
         if !self.arm.within_limits(q, LIMIT_TOLERANCE) {
             return false;
         }
         match &self.arm {
-            Robot::Dh(_) => self.clearance(q) >= -CLEARANCE_TOLERANCE,
+            Robot::Dh(_) => {
+                self.clearance(q) >= -CLEARANCE_TOLERANCE && self.self_collision(q).is_none()
+            }
             Robot::Urdf(u) => {
                 let shapes = u.shapes(q);
                 self.world_clearance(&shapes) >= -CLEARANCE_TOLERANCE
@@ -846,7 +902,12 @@ impl Oracle {
     /// World clearance and self distance (with its pair) of one sample.
     fn distances(&self, q: &[f64]) -> (f64, Option<(f64, String, String)>) {
         match &self.arm {
-            Robot::Dh(_) => (self.clearance(q), None),
+            Robot::Dh(a) => {
+                let own = a
+                    .self_distance(q)
+                    .map(|(d, i, k)| (d, format!("link{i}"), format!("link{k}")));
+                (self.clearance(q), own)
+            }
             Robot::Urdf(u) => {
                 let shapes = u.shapes(q);
                 let own = u

@@ -84,6 +84,16 @@ fn anything_that_changes_the_roadmap_changes_the_id() {
         changed(&|v| v["obstacles"][0]["center"][0] = json!(6.4)),
         changed(&|v| v["obstacles"][0]["rotation"] = json!([0.0, 0.0, 0.0, 1.0])),
         changed(&|v| v["obstacles"] = json!([])),
+        // Self-collision off: the paper's table written out with the flag.
+        changed(&|v| {
+            let pi = std::f64::consts::PI;
+            v["robot"] = json!({"convention": "modified", "link_radius": 1.0, "self_collision": false, "joints": [
+                {"alpha": 0, "a": 0, "d": 10.3, "min": -pi, "max": pi},
+                {"alpha": pi / 2.0, "a": 0, "d": 0, "min": 0, "max": pi},
+                {"alpha": 0, "a": 10.3, "d": 0, "min": -pi, "max": pi},
+                {"alpha": 0, "a": 12.7, "d": 0, "min": -1.5 * pi, "max": pi / 2.0},
+                {"alpha": -pi / 2.0, "a": 0, "d": 11.5, "min": -pi, "max": pi}]})
+        }),
         changed(&|v| {
             v["obstacles"]
                 .as_array_mut()

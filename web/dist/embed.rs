@@ -2,18 +2,18 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
+        "assets/index-C3gbBJIY.js",
+        "\"fc57c1eac759a64c8458af98f559d24d\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-C3gbBJIY.js")),
+    ),
+    (
         "assets/index-COyN0fGY.css",
         "\"00adb86bb45d1420ff9c22ea31885303\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-COyN0fGY.css")),
     ),
     (
-        "assets/index-DP-Kz-0n.js",
-        "\"588fc5b75126fc446bc44cfbdef27757\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-DP-Kz-0n.js")),
-    ),
-    (
         "index.html",
-        "\"24adc592572bc5cdb2d1675652e71783\"",
+        "\"b4ddfb03785d120e1b07edff779ce7c7\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]

@@ -138,14 +138,44 @@ impl Body {
                 extent: 0.0,
             })
             .collect();
-        Self {
+        let mut body = Self {
             shapes,
             link_names: (0..n).map(|i| format!("link{i}")).collect(),
             reach,
             pairs: Vec::new(),
             dropped: Vec::new(),
             dof: n,
+        };
+        // Self-collision: capsules `i < k` with at least one link between them (`k >= i +
+        // 2`; consecutive capsules share a joint and always touch). Capsule `i` ends at
+        // origin `i + 1`, capsule `k` starts at origin `k`, and the links between have
+        // fixed lengths, so when those lengths sum to at most `r_i + r_k` the two touch in
+        // every configuration: such pairs are not checked and are reported as dropped
+        // (proven, not sampled). The paper's arm: its zero-length second row makes
+        // capsules 0 and 2 meet at the shoulder.
+        let rank = |s: &Shape| s.group.map_or(0, |g| g + 1);
+        for i in 0..n {
+            for k in i + 2..n {
+                let between: Real = (i + 1..k).map(|m| dh.offset_length(m)).sum();
+                if between <= dh.link_radius(i) + dh.link_radius(k) {
+                    body.dropped.push((i, k));
+                    continue;
+                }
+                body.pairs.push(SelfPair {
+                    a: i,
+                    b: k,
+                    first: rank(&body.shapes[i]),
+                    last: rank(&body.shapes[k]),
+                });
+            }
         }
+        body
+    }
+
+    /// No self-collision pairs at all (a DH robot with `self_collision: false`).
+    pub(super) fn clear_pairs(&mut self) {
+        self.pairs.clear();
+        self.dropped.clear();
     }
 
     /// The shapes of a URDF chain (see [`Robot::from_urdf`]).

@@ -503,6 +503,18 @@ impl Robot {
         })
     }
 
+    /// The same robot without self-collision checks (a DH robot's `self_collision: false`:
+    /// for arms whose limits keep the links apart, or to reproduce answers of the DH model
+    /// before self-collision was checked).
+    pub fn without_self_collision(&self) -> Self {
+        let mut body = (*self.body).clone();
+        body.clear_pairs();
+        Self {
+            body: Arc::new(body),
+            ..self.clone()
+        }
+    }
+
     /// The same robot with fewer self-collision pairs: those for which `drop(pair)` is
     /// true are no longer checked (the pairs found always in collision by sampling; see
     /// [`crate::collision::always_colliding`]).

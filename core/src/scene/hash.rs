@@ -12,7 +12,8 @@
 //!
 //! Encoding (all integers little-endian): `"armplan-scene\0"`, `ALGORITHM_VERSION` (u32),
 //! convention (u8: 0 modified, 1 standard), dof (u32), per joint `alpha a d theta_offset
-//! min max` (f64), per segment radius (f64), obstacle count (u32), each obstacle's encoding
+//! min max` (f64), per segment radius (f64), self-collision pair count (u32) and each pair's
+//! capsule indices (u32, u32), obstacle count (u32), each obstacle's encoding
 //! (a tag byte then its numbers, lists prefixed by their length) in sorted byte order,
 //! then `samples seed` (u64), `margin` (f64), `sheets phi_grid` (u64), `max_edge_step`
 //! (f64), engine (u8).
@@ -23,7 +24,7 @@ use crate::roadmap::RoadmapParams;
 use crate::robot::{Convention, Robot};
 
 /// Bumped whenever the roadmap build changes what it produces for the same scene.
-pub const ALGORITHM_VERSION: u32 = 1;
+pub const ALGORITHM_VERSION: u32 = 2;
 
 /// A scene hash (BLAKE3, 32 bytes). Its `Display` is the 32-hex-digit `scene_id` (the
 /// first 16 bytes).
@@ -242,6 +243,13 @@ pub(crate) fn scene_hash(robot: &Robot, obstacles: &[Obstacle], p: &RoadmapParam
                 e.fs(&[j.alpha, j.a, j.d, j.theta_offset, j.min, j.max]);
             }
             e.fs(dh.link_radii());
+            // The self-collision pairs (all of the DH rule, or none when turned off).
+            let pairs = robot.body().pairs();
+            e.u32(pairs.len() as u32);
+            for p in pairs {
+                e.u32(p.a as u32);
+                e.u32(p.b as u32);
+            }
         }
         None => encode_urdf_robot(&mut e, robot),
     }

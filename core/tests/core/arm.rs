@@ -6,12 +6,12 @@ use crate::support::{random_config, sampled_motion_valid};
 use armplan_core::collision::{CollisionChecker, always_colliding};
 use armplan_core::math::{Point3, Real};
 use armplan_core::robot::urdf::UrdfModel;
-use armplan_core::robot::{Robot, ShapeGeometry, preset};
+use armplan_core::robot::{Convention, Joint, Robot, ShapeGeometry, preset};
 use armplan_core::scene::{IDENTITY_ROTATION, Obstacle};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
-use std::f64::consts::FRAC_1_SQRT_2;
+use std::f64::consts::{FRAC_1_SQRT_2, TAU};
 
 /// A 4-joint arm (3 revolute, 1 prismatic) carrying a box, a cylinder, a rotated box, a
 /// ball and a mesh hull, so every shape kind moves under every joint kind.
@@ -310,4 +310,56 @@ fn pairs_colliding_in_every_sample_are_found() {
         always.contains(&(a.min(b), a.max(b)))
     });
     assert!(pruned.body().pairs().len() < robot.body().pairs().len());
+}
+
+/// DH robots check self-collision too: capsules with a link between them, except those
+/// the links in between are too short to keep apart (the paper's arm: the base column and
+/// the upper arm meet at the zero-length shoulder row, always).
+#[test]
+fn dh_capsules_collide_with_each_other_and_motions_are_certified() {
+    let arm = Robot::pi_5dof();
+    let body = arm.body();
+    assert_eq!(
+        body.link_pairs(),
+        vec![(0, 3), (0, 4), (1, 3), (1, 4), (2, 4)]
+    );
+    assert_eq!(body.dropped_link_pairs(), &[(0, 2)]);
+    // The forearm folded back over the upper arm passes through the shoulder.
+    let folded = [0.0, 1.0, 3.1, 0.0, 0.0];
+    let c = CollisionChecker::new(arm.clone(), &[], 0.0).unwrap();
+    assert!(!c.is_valid(&folded));
+    let off = CollisionChecker::new(arm.without_self_collision(), &[], 0.0).unwrap();
+    assert!(off.is_valid(&folded));
+    assert!(off.robot().body().pairs().is_empty());
+
+    // The paper's arm meets itself only in corners of its limits (a straight motion
+    // between two valid configurations seldom crosses one); a UR5-like DH arm with full
+    // turns folds into itself inside its limits.
+    let joints = armplan_testkit::fixtures::UR5_DH
+        .iter()
+        .map(|&(alpha, a, d)| Joint::new(alpha, a, d, -TAU, TAU))
+        .collect();
+    let ur5 = Robot::new(Convention::Standard, joints, &[0.04]).unwrap();
+    assert!(!ur5.body().pairs().is_empty());
+    let c = CollisionChecker::new(ur5.clone(), &[], 0.0).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let (mut tested, mut colliding) = (0, 0);
+    while tested < 300 {
+        let a = random_config(&ur5, &mut rng);
+        if !c.is_valid(&a) {
+            continue;
+        }
+        let mut b = a.clone();
+        for (v, &(lo, hi)) in b.iter_mut().zip(ur5.limits()) {
+            *v = (*v + rng.random_range(-2.0..=2.0)).clamp(lo, hi);
+        }
+        if !c.is_valid(&b) {
+            continue;
+        }
+        tested += 1;
+        let brute = sampled_motion_valid(&c, &a, &b, 1e-4);
+        assert!(brute || !c.check_motion(&a, &b), "missed {a:?} -> {b:?}");
+        colliding += usize::from(!brute);
+    }
+    assert!(colliding > 5, "only {colliding} self-colliding motions");
 }
