@@ -1,9 +1,10 @@
-//! `is_valid`, `clearance` and `check_motion` on the paper's scene (seeded inputs).
+//! `is_valid`, `clearance` and `check_motion` on the paper's scene, and for the Panda and
+//! UR5 sphere models in a 15-obstacle table-top workcell (seeded inputs).
 
 use armplan_core::collision::CollisionChecker;
 use armplan_core::math::Real;
-use armplan_core::robot::Robot;
-use armplan_core::scene;
+use armplan_core::robot::{self, Robot};
+use armplan_core::scene::{self, Obstacle};
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -68,5 +69,115 @@ fn bench(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, bench);
+/// A table-top workcell of the MotionBenchMaker kind (metres, robot base at the origin):
+/// the table, and 14 seeded boxes and cylinders of 4-12 cm on and above it, rotated about
+/// z, within the arm's reach: 15 obstacles.
+fn workcell(seed: u64) -> Vec<Obstacle> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = vec![Obstacle::Box {
+        center: [0.55, 0.0, -0.02],
+        size: [0.9, 1.4, 0.04],
+        rotation: scene::IDENTITY_ROTATION,
+    }];
+    for k in 0..14 {
+        let center = [
+            rng.random_range(0.3..0.8),
+            rng.random_range(-0.6..0.6),
+            rng.random_range(0.05..0.6),
+        ];
+        let yaw: Real = rng.random_range(-3.1..3.1);
+        let rotation = [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()];
+        out.push(if k % 2 == 0 {
+            Obstacle::Box {
+                center,
+                size: [
+                    rng.random_range(0.04..0.12),
+                    rng.random_range(0.04..0.12),
+                    rng.random_range(0.04..0.12),
+                ],
+                rotation,
+            }
+        } else {
+            Obstacle::Cylinder {
+                center,
+                radius: rng.random_range(0.02..0.06),
+                height: rng.random_range(0.04..0.12),
+                rotation,
+            }
+        });
+    }
+    out
+}
+
+/// `is_valid` and `check_motion` (valid ends 0.3 rad apart in every joint) for the URDF
+/// presets in [`workcell`], self-collision included.
+fn urdf_arms(c: &mut Criterion) {
+    for name in ["panda", "ur5"] {
+        let robot = robot::preset(name).unwrap();
+        let checker = CollisionChecker::new(robot.clone(), &workcell(7), 0.0).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut random = || -> Vec<Real> {
+            robot
+                .limits()
+                .iter()
+                .map(|&(lo, hi)| rng.random_range(lo..=hi))
+                .collect()
+        };
+        let qs: Vec<Vec<Real>> = (0..1024).map(|_| random()).collect();
+        let mut edges = Vec::new();
+        while edges.len() < 256 {
+            let a = random();
+            let b: Vec<Real> = a
+                .iter()
+                .zip(robot.limits())
+                .map(|(v, &(lo, hi))| {
+                    if v + 0.3 <= hi {
+                        v + 0.3
+                    } else {
+                        (v - 0.3).max(lo)
+                    }
+                })
+                .collect();
+            if checker.is_valid(&a) && checker.is_valid(&b) {
+                edges.push((a, b));
+            }
+        }
+        let valid = qs.iter().filter(|q| checker.is_valid(q)).count();
+        let mut i = 0;
+        c.bench_function(&format!("collision/{name}/is_valid"), |b| {
+            b.iter(|| {
+                i = (i + 1) & 1023;
+                black_box(checker.is_valid(black_box(&qs[i])))
+            })
+        });
+        let free: Vec<&Vec<Real>> = qs.iter().filter(|q| checker.is_valid(q)).collect();
+        c.bench_function(&format!("collision/{name}/is_valid_free"), |b| {
+            b.iter(|| {
+                i = (i + 1) % free.len();
+                black_box(checker.is_valid(black_box(free[i])))
+            })
+        });
+        c.bench_function(&format!("collision/{name}/check_motion_0.3rad"), |b| {
+            b.iter(|| {
+                i = (i + 1) & 255;
+                let (qa, qb) = &edges[i];
+                black_box(checker.check_motion(black_box(qa), black_box(qb)))
+            })
+        });
+        let evals: u32 = edges
+            .iter()
+            .map(|(a, b)| checker.check_motion_with_stats(a, b).1.evaluations)
+            .sum();
+        println!(
+            "{name}: {} shapes, {} self pairs, {} obstacles; {valid} of 1024 uniform samples valid; \
+             check_motion_0.3rad: mean evaluations per motion {:.2}",
+            robot.body().shapes().len(),
+            robot.body().pairs().len(),
+            workcell(7).len(),
+            evals as f64 / edges.len() as f64
+        );
+    }
+}
+
+criterion_group!(benches, bench, urdf_arms);
 criterion_main!(benches);

@@ -23,6 +23,16 @@ pub(crate) enum Geometry {
         half: Vector3,
         pose: Isometry3,
     },
+    /// A cylinder (axis local z): analytic point-cylinder distance for balls (the common
+    /// robot shape), parry3d's GJK for segments. `inverse` maps world to cylinder
+    /// coordinates; `pose` and `shape` are the parry3d form (axis local y).
+    Cylinder {
+        inverse: Isometry3,
+        radius: Real,
+        half_height: Real,
+        pose: Isometry3,
+        shape: SharedShape,
+    },
     /// A capsule obstacle: analytic segment-segment distance.
     Capsule { a: Point3, b: Point3, radius: Real },
     /// Any other shape, through parry3d's query dispatcher.
@@ -75,9 +85,12 @@ impl Body {
                     &Vector3::x_axis(),
                     std::f64::consts::FRAC_PI_2,
                 );
-                let pose = Isometry3::from_parts(Vector3::from(*center).into(), rot * to_z);
-                Geometry::Shape {
-                    pose,
+                let frame = Isometry3::from_parts(Vector3::from(*center).into(), rot);
+                Geometry::Cylinder {
+                    inverse: frame.inverse(),
+                    radius: *radius,
+                    half_height: 0.5 * height,
+                    pose: frame * Isometry3::from_parts(Vector3::zeros().into(), to_z),
                     shape: SharedShape::new(Cylinder::new(0.5 * height, *radius)),
                 }
             }
@@ -119,9 +132,12 @@ impl Body {
             Geometry::HalfSpace { .. } => None,
             Geometry::Cuboid { half, pose, .. } => Some(Cuboid::new(*half).compute_aabb(pose)),
             Geometry::Capsule { a, b, radius } => Some(segment_aabb(a, b, *radius)),
-            Geometry::Shape { pose, shape } => Some(shape.compute_aabb(pose)),
+            Geometry::Shape { pose, shape } | Geometry::Cylinder { pose, shape, .. } => {
+                Some(shape.compute_aabb(pose))
+            }
         };
-        if let Geometry::Shape { pose, shape } = &geometry {
+        if let Geometry::Shape { pose, shape } | Geometry::Cylinder { pose, shape, .. } = &geometry
+        {
             check_supported(pose, shape.as_ref(), o.kind())?;
         }
         let solid = match &geometry {
@@ -144,7 +160,9 @@ impl Body {
                 Isometry3::identity(),
                 SharedShape::new(Capsule::new(*a, *b, *radius)),
             ),
-            Geometry::Shape { pose, shape } => (*pose, shape.clone()),
+            Geometry::Shape { pose, shape } | Geometry::Cylinder { pose, shape, .. } => {
+                (*pose, shape.clone())
+            }
         };
         Ok(Body {
             geometry,
@@ -172,6 +190,25 @@ impl Body {
         }
     }
 
+    /// A lower bound on the distance from point `c` to this body: its distance to the
+    /// body's AABB (zero inside it, and for a body without one).
+    #[inline]
+    pub fn aabb_point_distance(&self, c: &Point3) -> Real {
+        match &self.aabb {
+            None => 0.0,
+            Some(b) => {
+                let mut d2 = 0.0;
+                for k in 0..3 {
+                    let gap = (b.mins[k] - c[k]).max(c[k] - b.maxs[k]);
+                    if gap > 0.0 {
+                        d2 += gap * gap;
+                    }
+                }
+                d2.sqrt()
+            }
+        }
+    }
+
     /// Exact distance from segment `a`-`b` to the body (0 when they intersect).
     #[inline]
     pub fn distance(&self, a: &Point3, b: &Point3) -> Real {
@@ -190,7 +227,13 @@ impl Body {
             Geometry::Capsule { a: c, b: d, radius } => {
                 (segment_segment_distance(a, b, c, d) - radius).max(0.0)
             }
-            Geometry::Shape { pose, shape } => {
+            Geometry::Cylinder {
+                inverse,
+                radius,
+                half_height,
+                ..
+            } if a == b => point_cylinder_distance(&(inverse * a), *radius, *half_height),
+            Geometry::Shape { pose, shape } | Geometry::Cylinder { pose, shape, .. } => {
                 let seg = Segment::new(*a, *b);
                 // pos12 = pose of the body in the segment's (world) frame.
                 DefaultQueryDispatcher
@@ -212,7 +255,8 @@ impl Body {
     #[inline]
     pub fn within(&self, a: &Point3, b: &Point3, radius: Real) -> bool {
         match &self.geometry {
-            Geometry::Shape { pose, shape } => {
+            Geometry::Cylinder { .. } if a == b => self.distance(a, b) <= radius,
+            Geometry::Shape { pose, shape } | Geometry::Cylinder { pose, shape, .. } => {
                 let cap = Capsule::new(*a, *b, radius);
                 DefaultQueryDispatcher
                     .intersection_test(pose, &cap as &dyn Shape, shape.as_ref())
@@ -363,6 +407,20 @@ pub(crate) fn segment_aabb(a: &Point3, b: &Point3, r: Real) -> Aabb {
     Aabb::new(mins, maxs)
 }
 
+/// Distance from point `p` (cylinder coordinates) to the solid cylinder of `radius` about
+/// the z axis, `|z| <= half_height`; 0 inside. Exact: the radial and axial excesses are
+/// orthogonal, so outside both it is their hypotenuse.
+fn point_cylinder_distance(p: &Point3, radius: Real, half_height: Real) -> Real {
+    let dr = p.x.hypot(p.y) - radius;
+    let dz = p.z.abs() - half_height;
+    match (dr > 0.0, dz > 0.0) {
+        (true, true) => dr.hypot(dz),
+        (true, false) => dr,
+        (false, true) => dz,
+        (false, false) => 0.0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -422,6 +480,31 @@ mod tests {
                 &Isometry3::identity(), &Cuboid::new(half),
             ).unwrap();
             prop_assert!((ours - theirs).abs() < 1e-7, "{} vs {}", ours, theirs);
+        }
+
+        /// The analytic point-cylinder distance of a rotated cylinder obstacle agrees
+        /// with parry3d's GJK, and so does `within` for a ball.
+        #[test]
+        fn point_cylinder_matches_parry(
+            p in pt(), c in pt(), r in 0.1..2.0f64, h in 0.1..3.0f64,
+            w in -1.0..1.0f64, x in -1.0..1.0f64, y in -1.0..1.0f64, z in -1.0..1.0f64,
+        ) {
+            let n = (w * w + x * x + y * y + z * z).sqrt();
+            prop_assume!(n > 0.1);
+            let o = Obstacle::Cylinder {
+                center: [c.x, c.y, c.z], radius: r, height: h,
+                rotation: [w / n, x / n, y / n, z / n],
+            };
+            let body = Body::from_obstacle(&o).unwrap();
+            let ours = body.distance(&p, &p);
+            let (pose, shape) = &body.solid;
+            let theirs = parry3d::query::distance(
+                &Isometry3::identity(), &parry3d::shape::Ball::new(0.0),
+                &(Isometry3::translation(-p.x, -p.y, -p.z) * pose), shape.as_ref(),
+            ).unwrap();
+            prop_assert!((ours - theirs).abs() < 1e-7, "{} vs {}", ours, theirs);
+            let ball = 0.3;
+            prop_assert_eq!(body.within(&p, &p, ball), ours <= ball);
         }
 
         /// The analytic segment-segment distance agrees with parry3d's.

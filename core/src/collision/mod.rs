@@ -23,9 +23,9 @@ pub mod motion;
 pub use motion::MotionStats;
 
 use crate::geometry::{Obstacle, ObstacleError};
-use crate::math::{Isometry3, Real, Vector3};
+use crate::math::{Isometry3, Point3, Real, Vector3};
 use crate::robot::body::Posture;
-use crate::robot::{Robot, SelfPair, Shape, ShapeGeometry};
+use crate::robot::{PairGroup, Robot, SelfPair, Shape, ShapeGeometry};
 use body::{Body, segment_aabb, segment_segment_distance};
 use parry3d::shape::SharedShape;
 use std::cell::RefCell;
@@ -83,6 +83,9 @@ pub struct CollisionChecker {
     /// Per robot shape: its parry3d form (`None` for capsules, which take the analytic
     /// path) and its AABB in its own frame.
     solids: Vec<Option<Solid>>,
+    // Per shape: the radius of a ball about its posture point (`Posture::a`) containing
+    // it (solids; capsules are bounded on the fly).
+    solid_reach: Vec<Real>,
 }
 
 /// A robot shape in parry3d's form: the shape and its pose in the robot shape's frame.
@@ -178,12 +181,28 @@ impl CollisionChecker {
         let shapes = robot.body().shapes();
         let inflated = shapes.iter().map(|s| s.radius() + margin).collect();
         let solids = shapes.iter().map(solid_of).collect();
+        let solid_reach = shapes
+            .iter()
+            .map(|s| match &s.geometry {
+                ShapeGeometry::Capsule { .. } => 0.0,
+                ShapeGeometry::Cuboid { half } => half.norm(),
+                ShapeGeometry::Cylinder {
+                    radius,
+                    half_height,
+                } => radius.hypot(*half_height),
+                ShapeGeometry::Hull { points } => {
+                    points.iter().map(|p| p.coords.norm()).fold(0.0, Real::max)
+                }
+            })
+            .map(|r| r * (1.0 + 1e-12) + 1e-12)
+            .collect();
         Ok(Self {
             robot,
             bodies,
             margin,
             inflated,
             solids,
+            solid_reach,
         })
     }
 
@@ -216,41 +235,114 @@ impl CollisionChecker {
     }
 
     /// As [`Self::is_valid`] for a posture already computed ([`Robot::pose_into`]).
+    ///
+    /// Broad phase first: a link's shapes are tested against an obstacle only when the
+    /// link's bounding sphere (margin added) reaches the obstacle's box, and a group of
+    /// self-collision pairs only when the two bounding spheres meet.
     pub fn is_valid_posture(&self, p: &Posture) -> bool {
-        for s in 0..self.inflated.len() {
-            let r = self.inflated[s];
-            match &self.solids[s] {
-                None => {
-                    let (a, b) = (p.a[s], p.b[s]);
-                    let seg = segment_aabb(&a, &b, r);
-                    for body in &self.bodies {
-                        if body.aabb_distance(&seg) > 0.0 {
-                            continue;
-                        }
-                        if body.within(&a, &b, r) {
-                            return false;
-                        }
-                    }
+        for (k, bound) in self.robot.body().bounds().iter().enumerate() {
+            let reach = bound.radius + self.margin;
+            for obstacle in &self.bodies {
+                if obstacle.aabb_point_distance(&p.centers[k]) > reach {
+                    continue;
                 }
-                Some(solid) => {
-                    let pose = p.pose[s] * solid.local;
-                    let aabb = solid.shape.compute_aabb(&pose);
-                    for body in &self.bodies {
-                        if body.aabb_distance(&aabb) > r {
-                            continue;
-                        }
-                        if body.solid_distance(&pose, solid.shape.as_ref()) <= r {
-                            return false;
-                        }
-                    }
+                if bound
+                    .shapes
+                    .clone()
+                    .any(|s| self.shape_hits(p, s, obstacle))
+                {
+                    return false;
                 }
             }
         }
-        self.robot
-            .body()
-            .pairs()
-            .iter()
-            .all(|pair| self.pair_distance(p, pair) > 0.0)
+        self.pairs_apart(p)
+    }
+
+    /// Whether shape `s` (inflated by the margin) touches `obstacle` in posture `p`.
+    fn shape_hits(&self, p: &Posture, s: usize, obstacle: &Body) -> bool {
+        let r = self.inflated[s];
+        match &self.solids[s] {
+            None => {
+                let (a, b) = (p.a[s], p.b[s]);
+                obstacle.aabb_distance(&segment_aabb(&a, &b, r)) <= 0.0
+                    && obstacle.within(&a, &b, r)
+            }
+            Some(solid) => {
+                let pose = p.pose[s] * solid.local;
+                obstacle.aabb_distance(&solid.shape.compute_aabb(&pose)) <= r
+                    && obstacle.solid_distance(&pose, solid.shape.as_ref()) <= r
+            }
+        }
+    }
+
+    /// Whether every self-collision pair is apart in posture `p` (groups whose bounding
+    /// spheres do not meet are skipped).
+    fn pairs_apart(&self, p: &Posture) -> bool {
+        let body = self.robot.body();
+        let pairs = body.pairs();
+        body.groups().iter().all(|g| {
+            self.group_gap(p, g) > 0.0
+                || self.runs(p, g).all(|(run, gap)| {
+                    gap > 0.0
+                        || pairs[run]
+                            .iter()
+                            .all(|pair| self.pair_distance(p, pair) > 0.0)
+                })
+        })
+    }
+
+    /// The pairs of group `g` in runs sharing their first shape, each with a lower bound
+    /// on the distance of its pairs: the gap between that shape's bounding ball and the
+    /// other bound's sphere (negative when they overlap).
+    pub(crate) fn runs<'a>(
+        &'a self,
+        p: &'a Posture,
+        g: &'a PairGroup,
+    ) -> impl Iterator<Item = (std::ops::Range<usize>, Real)> + 'a {
+        let body = self.robot.body();
+        let pairs = body.pairs();
+        let mut k = g.pairs.start;
+        std::iter::from_fn(move || {
+            if k >= g.pairs.end {
+                return None;
+            }
+            let a = pairs[k].a;
+            let end = (k..g.pairs.end)
+                .find(|&j| pairs[j].a != a)
+                .unwrap_or(g.pairs.end);
+            let other = body.bound_of(pairs[k].b);
+            let (c, r) = self.shape_ball(p, a);
+            let gap = (c - p.centers[other]).norm() - r - body.bounds()[other].radius;
+            let run = k..end;
+            k = end;
+            Some((run, gap))
+        })
+    }
+
+    /// A ball containing shape `s` in posture `p`: centre and radius.
+    fn shape_ball(&self, p: &Posture, s: usize) -> (Point3, Real) {
+        match &self.solids[s] {
+            None => {
+                let (a, b) = (p.a[s], p.b[s]);
+                let r = self.robot.body().shapes()[s].radius();
+                if a == b {
+                    (a, r)
+                } else {
+                    (
+                        Point3::from((a.coords + b.coords) * 0.5),
+                        0.5 * (b - a).norm() + r,
+                    )
+                }
+            }
+            Some(_) => (p.a[s], self.solid_reach[s]),
+        }
+    }
+
+    /// A lower bound on the distance between the shapes of group `g` in posture `p`: the
+    /// gap between the two bounding spheres (negative when they overlap).
+    pub(crate) fn group_gap(&self, p: &Posture, g: &PairGroup) -> Real {
+        let bounds = self.robot.body().bounds();
+        (p.centers[g.a] - p.centers[g.b]).norm() - bounds[g.a].radius - bounds[g.b].radius
     }
 
     /// The clearance of configuration `q`: the smallest distance from any robot shape to
@@ -273,56 +365,64 @@ impl CollisionChecker {
     }
 
     /// Per-shape clearances to the obstacles for the posture `p`, each capped at `cap[s]`
-    /// (an obstacle that cannot come closer than `cap[s]` is not queried exactly), written
-    /// to `out[s]`. Returns the minimum. Stops early (returning that non-positive value)
-    /// at the first shape in collision. Self-collision is not included (see
-    /// [`Self::pair_distance`]).
+    /// (an obstacle that cannot come closer than `cap[s]` is not queried exactly: neither
+    /// when the link's bounding sphere is that far from the obstacle's box, nor when the
+    /// shape's own box is), written to `out[s]`. Returns the minimum. Stops early
+    /// (returning that non-positive value, `out` then partly written) at the first shape
+    /// in collision. Self-collision is not included (see [`Self::pair_distance`]).
     pub fn shape_clearances(&self, p: &Posture, cap: &[Real], out: &mut [Real]) -> Real {
         let mut min = Real::INFINITY;
-        for s in 0..self.inflated.len() {
-            let c = self.shape_clearance(p, s, cap[s]);
-            out[s] = c;
-            min = min.min(c);
-            if c <= 0.0 {
-                break;
+        let mut near: Vec<&Body> = Vec::with_capacity(self.bodies.len());
+        for (k, bound) in self.robot.body().bounds().iter().enumerate() {
+            let widest = bound
+                .shapes
+                .clone()
+                .map(|s| cap[s])
+                .fold(Real::NEG_INFINITY, Real::max);
+            near.clear();
+            near.extend(self.bodies.iter().filter(|o| {
+                o.aabb_point_distance(&p.centers[k]) - bound.radius - self.margin < widest
+            }));
+            for s in bound.shapes.clone() {
+                let c = self.shape_clearance(p, s, &near, cap[s]);
+                out[s] = c;
+                min = min.min(c);
+                if c <= 0.0 {
+                    return c;
+                }
             }
         }
         min
     }
 
-    fn shape_clearance(&self, p: &Posture, s: usize, cap: Real) -> Real {
+    /// The clearance of shape `s` to the obstacles `near`, capped at `cap`.
+    fn shape_clearance(&self, p: &Posture, s: usize, near: &[&Body], cap: Real) -> Real {
         let r = self.inflated[s];
         let mut best = cap;
         match &self.solids[s] {
             None => {
                 let (a, b) = (p.a[s], p.b[s]);
                 let seg = segment_aabb(&a, &b, 0.0);
-                for body in &self.bodies {
-                    if body.aabb_distance(&seg) - r >= best {
+                for obstacle in near {
+                    if obstacle.aabb_distance(&seg) - r >= best {
                         continue;
                     }
-                    let d = body.distance(&a, &b) - r;
-                    if d < best {
-                        best = d;
-                        if best <= 0.0 {
-                            return best;
-                        }
+                    best = best.min(obstacle.distance(&a, &b) - r);
+                    if best <= 0.0 {
+                        return best;
                     }
                 }
             }
             Some(solid) => {
                 let pose = p.pose[s] * solid.local;
                 let aabb = solid.shape.compute_aabb(&pose);
-                for body in &self.bodies {
-                    if body.aabb_distance(&aabb) - r >= best {
+                for obstacle in near {
+                    if obstacle.aabb_distance(&aabb) - r >= best {
                         continue;
                     }
-                    let d = body.solid_distance(&pose, solid.shape.as_ref()) - r;
-                    if d < best {
-                        best = d;
-                        if best <= 0.0 {
-                            return best;
-                        }
+                    best = best.min(obstacle.solid_distance(&pose, solid.shape.as_ref()) - r);
+                    if best <= 0.0 {
+                        return best;
                     }
                 }
             }

@@ -17,7 +17,9 @@
 //!
 //! Cost: a motion with wide clearance is certified by its two end evaluations; each
 //! evaluation is one FK plus capped clearance queries (an obstacle further than the
-//! whole motion's displacement bound is skipped by its AABB).
+//! whole motion's displacement bound is skipped by its AABB, a link at once by its
+//! bounding sphere), and exact self-collision distances only for the pair groups whose
+//! bounding spheres could lower the certified radius.
 
 use super::CollisionChecker;
 use crate::math::{MAX_DOF, Real};
@@ -65,15 +67,25 @@ impl CollisionChecker {
         let bound: Vec<Real> = (0..shapes)
             .map(|s| (0..n).map(|j| dq[j] * body.reach(j, s)).sum())
             .collect();
-        // pair_bound[k]: how much the distance of pair k can shrink over the motion.
+        // pair_bound[k]: how much the distance of pair k can shrink over the motion;
+        // group_bound[g]: the largest of its group's.
         let pair_bound: Vec<Real> = pairs
             .iter()
             .map(|p| (p.first..p.last).map(|j| dq[j] * body.reach(j, p.b)).sum())
             .collect();
+        let groups = body.groups();
+        let group_bound: Vec<Real> = groups
+            .iter()
+            .map(|g| {
+                pair_bound[g.pairs.clone()]
+                    .iter()
+                    .copied()
+                    .fold(0.0, Real::max)
+            })
+            .collect();
         // Clearance beyond the whole motion's displacement is of no use: cap there.
         let cap: Vec<Real> = bound.iter().map(|b| b * 1.000_001 + 1e-12).collect();
         let mut q = Joints::from_slice(qa);
-        let mut clear = vec![0.0; shapes];
         let mut posture = Posture::new();
         // Free radius (in s) around q(s), or None when q(s) is in collision.
         let mut radius_at = |s: Real, stats: &mut MotionStats| -> Option<Real> {
@@ -82,22 +94,29 @@ impl CollisionChecker {
             }
             stats.evaluations += 1;
             self.robot.pose_into(&q, &mut posture);
-            if self.shape_clearances(&posture, &cap, &mut clear) <= 0.0 {
-                return None;
-            }
-            let mut rho = Real::INFINITY;
-            for (c, b) in clear.iter().zip(&bound) {
-                if *b > 0.0 {
-                    rho = rho.min(c / b);
+            let mut rho = self.world_radius(&posture, &bound, &cap)?;
+            for (g, gb) in groups.iter().zip(&group_bound) {
+                // Every pair of the group is at least `gap` apart, so none can lower rho
+                // below gap / gb: skip the exact distances when that is no lower than
+                // what rho already is (the answer is the same).
+                let gap = self.group_gap(&posture, g);
+                if gap > 0.0 && (*gb == 0.0 || gap >= rho * gb) {
+                    continue;
                 }
-            }
-            for (pair, b) in pairs.iter().zip(&pair_bound) {
-                let d = self.pair_distance(&posture, pair);
-                if d <= 0.0 {
-                    return None;
-                }
-                if *b > 0.0 {
-                    rho = rho.min(d / b);
+                for (run, gap) in self.runs(&posture, g) {
+                    if gap > 0.0 && (*gb == 0.0 || gap >= rho * gb) {
+                        continue;
+                    }
+                    for k in run {
+                        let d = self.pair_distance(&posture, &pairs[k]);
+                        if d <= 0.0 {
+                            return None;
+                        }
+                        let b = pair_bound[k];
+                        if b > 0.0 {
+                            rho = rho.min(d / b);
+                        }
+                    }
                 }
             }
             Some(rho)
@@ -127,6 +146,42 @@ impl CollisionChecker {
             stack.push((a, m, ra, rm));
         }
         (true, stats)
+    }
+}
+
+impl CollisionChecker {
+    /// The certified radius (in `s`) the obstacles allow around posture `p`:
+    /// `min_i c_i / bound[i]` over the shapes that move, `None` when a shape touches an
+    /// obstacle. Clearances are only computed as far as they can matter: shape `i`'s
+    /// query is capped at `min(cap[i], rho bound[i])`, `rho` the radius found so far (a
+    /// larger clearance cannot lower it), and a link is skipped for an obstacle at once
+    /// when its bounding sphere is further than every cap of its shapes. Shapes that do not
+    /// move (`bound[i] == 0`) are only checked for contact.
+    fn world_radius(&self, p: &Posture, bound: &[Real], cap: &[Real]) -> Option<Real> {
+        let mut rho = Real::INFINITY;
+        let mut near = Vec::with_capacity(self.bodies.len());
+        let cap_of = |s: usize, rho: Real| cap[s].min(rho * bound[s]).max(Real::MIN_POSITIVE);
+        for (k, bound_k) in self.robot.body().bounds().iter().enumerate() {
+            let widest = bound_k
+                .shapes
+                .clone()
+                .map(|s| cap_of(s, rho))
+                .fold(Real::MIN_POSITIVE, Real::max);
+            near.clear();
+            near.extend(self.bodies.iter().filter(|o| {
+                o.aabb_point_distance(&p.centers[k]) - bound_k.radius - self.margin < widest
+            }));
+            for s in bound_k.shapes.clone() {
+                let c = self.shape_clearance(p, s, &near, cap_of(s, rho));
+                if c <= 0.0 {
+                    return None;
+                }
+                if bound[s] > 0.0 {
+                    rho = rho.min(c / bound[s]);
+                }
+            }
+        }
+        Some(rho)
     }
 }
 

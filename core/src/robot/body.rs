@@ -14,9 +14,15 @@
 //! collision in every sampled configuration, [`crate::collision::always_colliding`]).
 //! Pairs never seen in collision over a sample are *not* disabled (the MoveIt Setup
 //! Assistant does disable them): a sample cannot prove that a pair never collides, and a
-//! certified planner must not return a path through its own links. A DH robot has no
-//! self-collision pairs (its capsules model the paper's arm family, where the joint limits
-//! keep links apart).
+//! certified planner must not return a path through its own links. A DH robot checks its
+//! capsules with at least one link between them (see [`Robot::new`]).
+//!
+//! # Broad phase
+//! Every run of shapes on one link has a bounding sphere ([`LinkBound`], radii included),
+//! and the self-collision pairs are sorted and grouped by the bounds of their two shapes
+//! ([`PairGroup`]): a collision check first tests the bounding spheres against each other
+//! and against the obstacles' boxes, and only the groups and links whose spheres come
+//! close reach the exact shape tests (the Panda's 690 sphere pairs are 21 groups).
 
 use super::tree::Tree;
 use super::urdf::{Geometry, JointType};
@@ -105,6 +111,32 @@ pub struct SelfPair {
     pub last: usize,
 }
 
+/// A sphere containing every shape of a run of consecutive shapes on one link (their
+/// radii included): the broad phase of the collision checks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkBound {
+    /// The link.
+    pub link: usize,
+    /// Centre in the link frame (URDF robots; a DH capsule's bound is centred on the
+    /// midpoint of its segment, recomputed per configuration).
+    pub center: Point3,
+    /// Radius: no point of the shapes is further from the centre.
+    pub radius: Real,
+    /// The shapes it bounds ([`Body::shapes`] indices).
+    pub shapes: std::ops::Range<usize>,
+}
+
+/// The self-collision pairs between the shapes of two bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairGroup {
+    /// One bound ([`Body::bounds`] index).
+    pub a: usize,
+    /// The other.
+    pub b: usize,
+    /// The pairs ([`Body::pairs`] indices).
+    pub pairs: std::ops::Range<usize>,
+}
+
 /// The collision geometry of a robot.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
@@ -116,6 +148,10 @@ pub struct Body {
     // Link pairs removed by `retain_pairs` (all their shape pairs), sorted.
     dropped: Vec<(usize, usize)>,
     dof: usize,
+    bounds: Vec<LinkBound>,
+    // bound_of[s]: the bound of shape s.
+    bound_of: Vec<usize>,
+    groups: Vec<PairGroup>,
 }
 
 impl Body {
@@ -138,6 +174,16 @@ impl Body {
                 extent: 0.0,
             })
             .collect();
+        // One bound per capsule: centred on its segment's midpoint, half its length plus
+        // its radius.
+        let bounds = (0..n)
+            .map(|i| LinkBound {
+                link: i,
+                center: Point3::origin(),
+                radius: 0.5 * dh.offset_length(i) + dh.link_radius(i),
+                shapes: i..i + 1,
+            })
+            .collect();
         let mut body = Self {
             shapes,
             link_names: (0..n).map(|i| format!("link{i}")).collect(),
@@ -145,6 +191,9 @@ impl Body {
             pairs: Vec::new(),
             dropped: Vec::new(),
             dof: n,
+            bounds,
+            bound_of: (0..n).collect(),
+            groups: Vec::new(),
         };
         // Self-collision: capsules `i < k` with at least one link between them (`k >= i +
         // 2`; consecutive capsules share a joint and always touch). Capsule `i` ends at
@@ -169,6 +218,7 @@ impl Body {
                 });
             }
         }
+        body.group_pairs();
         body
     }
 
@@ -176,6 +226,83 @@ impl Body {
     pub(super) fn clear_pairs(&mut self) {
         self.pairs.clear();
         self.dropped.clear();
+        self.groups.clear();
+    }
+
+    /// Sorts the pairs by the bounds of their shapes and groups them ([`PairGroup`]).
+    fn group_pairs(&mut self) {
+        let key = |p: &SelfPair| {
+            let (x, y) = (self.bound_of[p.a], self.bound_of[p.b]);
+            (x.min(y), x.max(y), p.a, p.b)
+        };
+        let mut pairs = std::mem::take(&mut self.pairs);
+        pairs.sort_by_key(key);
+        self.groups.clear();
+        let mut start = 0;
+        for k in 1..=pairs.len() {
+            let (a, b, ..) = key(&pairs[start]);
+            if k == pairs.len() || key(&pairs[k]).0 != a || key(&pairs[k]).1 != b {
+                self.groups.push(PairGroup {
+                    a,
+                    b,
+                    pairs: start..k,
+                });
+                start = k;
+            }
+        }
+        self.pairs = pairs;
+    }
+
+    /// The bounds of runs of shapes on one link (URDF robots): centre the mean of the
+    /// shapes' centres, radius the largest distance to a point of a shape.
+    fn link_bounds(shapes: &[Shape]) -> (Vec<LinkBound>, Vec<usize>) {
+        let mut bounds = Vec::new();
+        let mut bound_of = vec![0; shapes.len()];
+        let mut start = 0;
+        for k in 1..=shapes.len() {
+            if k < shapes.len() && shapes[k].link == shapes[start].link {
+                continue;
+            }
+            let run = &shapes[start..k];
+            let centre_of = |s: &Shape| match &s.geometry {
+                ShapeGeometry::Capsule { a, b, .. } => Point3::from((a.coords + b.coords) * 0.5),
+                _ => Point3::from(s.pose.translation.vector),
+            };
+            let sum = run
+                .iter()
+                .fold(Vector3::zeros(), |acc, s| acc + centre_of(s).coords);
+            let center = Point3::from(sum / run.len() as Real);
+            let radius = run
+                .iter()
+                .map(|s| match &s.geometry {
+                    ShapeGeometry::Capsule { a, b, radius } => {
+                        (a - center).norm().max((b - center).norm()) + radius
+                    }
+                    ShapeGeometry::Cuboid { half } => (centre_of(s) - center).norm() + half.norm(),
+                    ShapeGeometry::Cylinder {
+                        radius,
+                        half_height,
+                    } => (centre_of(s) - center).norm() + radius.hypot(*half_height),
+                    ShapeGeometry::Hull { points } => points
+                        .iter()
+                        .map(|p| (s.pose * p - center).norm())
+                        .fold(0.0, Real::max),
+                })
+                .fold(0.0, Real::max);
+            // Rounding: the bound must contain the shapes, so grow it by a hair.
+            let radius = radius * (1.0 + 1e-12) + 1e-12;
+            for b in &mut bound_of[start..k] {
+                *b = bounds.len();
+            }
+            bounds.push(LinkBound {
+                link: shapes[start].link,
+                center,
+                radius,
+                shapes: start..k,
+            });
+            start = k;
+        }
+        (bounds, bound_of)
     }
 
     /// The shapes of a URDF chain (see [`Robot::from_urdf`]).
@@ -288,14 +415,20 @@ impl Body {
                 });
             }
         }
-        Ok(Self {
+        let (bounds, bound_of) = Self::link_bounds(&shapes);
+        let mut body = Self {
             shapes,
             link_names,
             reach,
             pairs,
             dropped: Vec::new(),
             dof,
-        })
+            bounds,
+            bound_of,
+            groups: Vec::new(),
+        };
+        body.group_pairs();
+        Ok(body)
     }
 
     /// The shapes, grouped by link in link order.
@@ -308,9 +441,24 @@ impl Body {
         &self.link_names
     }
 
-    /// The self-collision pairs checked.
+    /// The self-collision pairs checked, sorted by [`PairGroup`].
     pub fn pairs(&self) -> &[SelfPair] {
         &self.pairs
+    }
+
+    /// The bounding spheres of the links' shapes (broad phase).
+    pub fn bounds(&self) -> &[LinkBound] {
+        &self.bounds
+    }
+
+    /// The bound ([`Body::bounds`] index) of shape `s`.
+    pub fn bound_of(&self, s: usize) -> usize {
+        self.bound_of[s]
+    }
+
+    /// The self-collision pairs grouped by the bounds of their shapes.
+    pub fn groups(&self) -> &[PairGroup] {
+        &self.groups
     }
 
     /// The distinct link pairs among [`Body::pairs`], by link index.
@@ -331,6 +479,7 @@ impl Body {
     pub(super) fn retain_pairs(&mut self, keep: impl Fn(&SelfPair) -> bool) {
         let before = self.link_pairs();
         self.pairs.retain(|p| keep(p));
+        self.group_pairs();
         let after = self.link_pairs();
         self.dropped.extend(
             before
@@ -414,6 +563,8 @@ pub struct Posture {
     pub b: Vec<Point3>,
     /// Per shape: a solid's pose (identity for capsules).
     pub pose: Vec<Isometry3>,
+    /// Per [`LinkBound`]: its centre.
+    pub centers: Vec<Point3>,
     /// The end-effector point.
     pub tip: Point3,
     links: Vec<Isometry3>,
@@ -436,6 +587,7 @@ impl Robot {
         out.a.clear();
         out.b.clear();
         out.pose.clear();
+        out.centers.clear();
         if let Some(tree) = self.tree() {
             tree.link_poses_into(q, &mut out.links);
             for s in &self.body.shapes {
@@ -456,13 +608,18 @@ impl Robot {
                     }
                 }
             }
+            for b in &self.body.bounds {
+                out.centers.push(out.links[b.link] * b.center);
+            }
             out.tip = Point3::from(out.links[tree.chain().tip()].translation.vector);
         } else {
             let o = self.origins(q);
             for i in 0..n {
-                out.a.push(o.origin(i));
-                out.b.push(o.origin(i + 1));
+                let (a, b) = (o.origin(i), o.origin(i + 1));
+                out.a.push(a);
+                out.b.push(b);
                 out.pose.push(Isometry3::identity());
+                out.centers.push(Point3::from((a.coords + b.coords) * 0.5));
             }
             out.tip = o.end_effector();
         }

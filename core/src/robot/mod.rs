@@ -23,7 +23,7 @@ pub mod preset;
 mod tree;
 pub mod urdf;
 
-pub use body::{Body, SelfPair, Shape, ShapeGeometry};
+pub use body::{Body, LinkBound, PairGroup, SelfPair, Shape, ShapeGeometry};
 pub use preset::preset;
 pub(crate) use tree::Tree;
 
