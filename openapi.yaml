@@ -782,6 +782,57 @@ paths:
         '503': {$ref: '#/components/responses/Unavailable'}
         '500': {$ref: '#/components/responses/Internal'}
 
+  /v1/scenes/{scene_id}/robot:
+    parameters:
+      - $ref: '#/components/parameters/SceneId'
+    get:
+      tags: [scenes]
+      operationId: getRobotModel
+      summary: Describe a scene's robot for a viewer.
+      description: |
+        The robot's kinematic tree and collision shapes, so that a client can pose every
+        shape for any joint vector with its own forward kinematics. Links come parents
+        first, the base (index 0) in the world frame; a link's frame is
+        `parent frame * (origin, rotation) * motion(q[joint])` (URDF's parent * joint
+        origin * joint motion: a rotation by `q[joint]` about `axis` for `revolute` and
+        `continuous`, a translation along it for `prismatic`, none for `fixed`), and a
+        shape's frame is its link's times the shape's `(origin, rotation)`; this is what
+        `POST /v1/fk` computes.
+
+        A URDF robot: its links in the order of `POST /v1/fk`'s `links` (the chain's and
+        the links fixed to them) and its collision shapes (spheres, boxes, cylinders, the
+        convex hulls of meshes). A DH robot: links `frame0` (the base) and, with the
+        modified convention, `frame1`..`frame{dof}` (the DH frames, joint `k - 1` turning
+        frame `k` about its `z`); with the standard convention, for each joint a moving
+        link `link{k-1}` (frame `k - 1` turned about its `z`) with a fixed `frame{k}` below
+        it. Either way link `frame{k}` is `POST /v1/fk`'s frame `k`, and each DH segment is
+        a capsule (a sphere when it has no length) from its link's origin to the next
+        frame's. Answered in any build state (building, ready, failed).
+      responses:
+        '200':
+          description: The robot model.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/RobotModel'}
+              examples:
+                twoLinks:
+                  summary: A modified-DH arm of two joints (the second segment a ball)
+                  value:
+                    scene_id: 5f0c2b1e9d8a7c6b5f0c2b1e9d8a7c6b
+                    joint_names: [joint1, joint2]
+                    limits: [[-3.141592653589793, 3.141592653589793], [0.0, 3.141592653589793]]
+                    links:
+                      - {name: frame0, parent: null, origin: [0.0, 0.0, 0.0], rotation: [1.0, 0.0, 0.0, 0.0], joint: null, joint_type: fixed}
+                      - {name: frame1, parent: 0, origin: [0.0, 0.0, 10.3], rotation: [1.0, 0.0, 0.0, 0.0], joint: 0, joint_type: revolute, axis: [0.0, 0.0, 1.0]}
+                      - {name: frame2, parent: 1, origin: [0.0, 0.0, 0.0], rotation: [0.7071067811865476, 0.7071067811865475, 0.0, 0.0], joint: 1, joint_type: revolute, axis: [0.0, 0.0, 1.0]}
+                    tip: 2
+                    shapes:
+                      - {link: 0, origin: [0.0, 0.0, 0.0], rotation: [1.0, 0.0, 0.0, 0.0], type: capsule, a: [0.0, 0.0, 0.0], b: [0.0, 0.0, 10.3], radius: 1.0}
+                      - {link: 1, origin: [0.0, 0.0, 0.0], rotation: [1.0, 0.0, 0.0, 0.0], type: sphere, radius: 1.0}
+        '404': {$ref: '#/components/responses/UnknownScene'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+        '500': {$ref: '#/components/responses/Internal'}
+
   /v1/plan:
     post:
       tags: [planning]
@@ -2589,6 +2640,91 @@ components:
         points: {type: integer, minimum: 0}
         nodes: {type: integer, minimum: 0}
         edges: {type: integer, minimum: 0}
+
+    # ---- robot model ----
+    RobotModel:
+      description: A scene's robot as a tree of links with collision shapes (`GET /v1/scenes/{scene_id}/robot`).
+      type: object
+      required: [scene_id, joint_names, limits, links, tip, shapes]
+      properties:
+        scene_id: {$ref: '#/components/schemas/SceneId'}
+        joint_names:
+          description: The movable joints, base to tip; the order of every joint vector.
+          type: array
+          items: {type: string}
+        limits:
+          description: Each joint's `[min, max]` (radians; length units for prismatic joints).
+          type: array
+          items:
+            type: array
+            items: {type: number}
+            minItems: 2
+            maxItems: 2
+        links:
+          description: The links, parents first; index 0 is the base.
+          type: array
+          items: {$ref: '#/components/schemas/ModelLink'}
+        tip: {type: integer, minimum: 0, description: 'Index in `links` of the end-effector link (its origin is the end-effector point).'}
+        shapes:
+          description: The collision shapes, grouped by link in link order.
+          type: array
+          items: {$ref: '#/components/schemas/ModelShape'}
+    ModelLink:
+      description: A link, its joint frame in its parent's frame (`parent * (origin, rotation) * motion`) and the joint that moves it.
+      type: object
+      required: [name, parent, origin, rotation, joint, joint_type]
+      properties:
+        name: {type: string, description: 'The URDF link name; `frame{k}`, `link{i}` for DH robots.'}
+        parent:
+          description: Index of the parent link (smaller than the link's own); `null` for the base.
+          type: [integer, 'null']
+          minimum: 0
+        origin: {$ref: '#/components/schemas/Point'}
+        rotation: {$ref: '#/components/schemas/Quaternion'}
+        joint:
+          description: Index in `joint_names` of the movable joint that moves the link relative to its parent; `null` for a fixed joint and the base.
+          type: [integer, 'null']
+          minimum: 0
+        joint_type:
+          description: The kind of that joint (`fixed` for the base).
+          type: string
+          enum: [revolute, continuous, prismatic, fixed]
+        axis:
+          description: Unit axis of the motion in the joint frame (movable joints only).
+          allOf: [{$ref: '#/components/schemas/Point'}]
+    ModelShape:
+      description: |
+        A collision shape on link `link`, its frame `(origin, rotation)` in the link frame,
+        by `type`: `sphere` (`radius`, about the origin), `capsule` (the points within
+        `radius` of the segment `a`-`b`), `box` (full side lengths `size`, centred),
+        `cylinder` (`radius`, full `length` along the shape frame's `z`, centred), `hull`
+        (the convex hull of `points`).
+      type: object
+      required: [link, origin, rotation, type]
+      properties:
+        link: {type: integer, minimum: 0, description: 'Index in `links`.'}
+        origin: {$ref: '#/components/schemas/Point'}
+        rotation: {$ref: '#/components/schemas/Quaternion'}
+        type: {type: string, enum: [sphere, capsule, box, cylinder, hull]}
+        radius: {type: number, minimum: 0}
+        a: {$ref: '#/components/schemas/Point'}
+        b: {$ref: '#/components/schemas/Point'}
+        size: {$ref: '#/components/schemas/Point'}
+        length: {type: number, minimum: 0}
+        points:
+          type: array
+          items: {$ref: '#/components/schemas/Point'}
+      oneOf:
+        - properties: {type: {const: sphere}}
+          required: [radius]
+        - properties: {type: {const: capsule}}
+          required: [a, b, radius]
+        - properties: {type: {const: box}}
+          required: [size]
+        - properties: {type: {const: cylinder}}
+          required: [radius, length]
+        - properties: {type: {const: hull}}
+          required: [points]
 
     # ---- planning ----
     PlanRequest:

@@ -22,13 +22,15 @@
 //!   scene status carries (`SceneStatus::scene`), which is the request type [`Scene`] and as
 //!   strict: a scene the service answers is one it accepts.
 //! - **Determinism.** No maps: every response serializes its fields in declaration order, and
-//!   `None` fields are left out.
+//!   `None` fields are left out, except the robot model's tree links (`parent`, `joint`),
+//!   written out as `null` for none.
 //!
 //! ## Modules
 //! - [`scene`]: the scene (robot, obstacles, roadmap parameters), scene status and
 //!   statistics, and the roadmap export.
 //! - [`plan`]: single and batch planning requests and their answers.
 //! - [`kinematics`]: forward and inverse kinematics requests, and the IK branch names.
+//! - [`robot`]: a scene's robot model (links, joints, collision shapes) for viewers.
 //! - [`problem`]: the `application/problem+json` error body and its stable codes.
 //! - [`status`]: liveness and readiness.
 #![warn(missing_docs)]
@@ -36,6 +38,7 @@
 pub mod kinematics;
 pub mod plan;
 pub mod problem;
+pub mod robot;
 pub mod scene;
 pub mod status;
 
@@ -48,6 +51,7 @@ pub use plan::{
     PoseTolerance, Query, QueryResult, Waypoint,
 };
 pub use problem::{PROBLEM_CONTENT_TYPE, Problem, ProblemCode};
+pub use robot::{JointKind, ModelGeometry, ModelLink, ModelShape, RobotModel};
 pub use scene::{
     BuildState, BuildTiming, Convention, DhJoint, DhRobot, Engine, LinkRadius, Obstacle, PI_5DOF,
     RoadmapExport, RoadmapNode, RoadmapParams, RoadmapTotals, Robot, RobotInfo, Scene, SceneList,

@@ -4,8 +4,8 @@
 //!
 //! Split by resource as `routes/` is: [`scene`] (scenes, robots, obstacles, roadmap
 //! parameters), [`plan`] (endpoints, options, outcomes, paths), [`kinematics`] (`/v1/fk`,
-//! `/v1/ik`), [`roadmap`] (build statistics, exports), [`status`] (scene states and
-//! listings). Everything is re-exported here, so
+//! `/v1/ik`), [`roadmap`] (build statistics, exports), [`robot`] (a scene's robot model),
+//! [`status`] (scene states and listings). Everything is re-exported here, so
 //! `crate::convert::{scene, stats, SceneInput, SceneRef, ...}` name the same items as before
 //! the split.
 //!
@@ -18,6 +18,7 @@ pub mod kinematics;
 pub mod plan;
 pub mod policy;
 pub mod roadmap;
+pub mod robot;
 pub mod scene;
 pub mod status;
 
@@ -27,6 +28,7 @@ pub use plan::{
 };
 pub use policy::{DEFAULT_TIMEOUT_MS, DEFAULT_WAIT_MS, MIN_STEP, estimated_table_bytes, within};
 pub use roadmap::{roadmap_export, stats};
+pub use robot::robot_model;
 pub use scene::{SceneInput, accept, roadmap_params, robot, robot_info, scene, scene_hashed};
 pub use status::{scene_list, scene_status};
 

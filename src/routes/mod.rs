@@ -29,6 +29,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("GET", "/v1/scenes/{scene_id}"),
     ("DELETE", "/v1/scenes/{scene_id}"),
     ("GET", "/v1/scenes/{scene_id}/roadmap"),
+    ("GET", "/v1/scenes/{scene_id}/robot"),
     ("POST", "/v1/plan"),
     ("POST", "/v1/plan/batch"),
     ("POST", "/v1/fk"),
@@ -49,6 +50,7 @@ pub fn router(state: AppState) -> Router {
             get(scenes::status).delete(scenes::delete),
         )
         .route("/v1/scenes/{scene_id}/roadmap", get(scenes::roadmap))
+        .route("/v1/scenes/{scene_id}/robot", get(scenes::robot))
         .route("/v1/plan", post(plan::plan))
         .route("/v1/plan/batch", post(plan::batch))
         .route("/v1/fk", post(kinematics::fk))

@@ -1,10 +1,10 @@
 //! `/v1/scenes`: list (`GET /v1/scenes`), prepare (`POST`), inspect (`GET`), evict
 //! (`DELETE`) and export
-//! (`GET .../roadmap`) roadmaps.
+//! (`GET .../roadmap`) roadmaps, and describe a scene's robot (`GET .../robot`).
 
 use std::time::Duration;
 
-use armplan_api::{ProblemCode, Scene, SceneList, SceneStatus};
+use armplan_api::{ProblemCode, RobotModel, Scene, SceneList, SceneStatus};
 use axum::extract::rejection::{PathRejection, QueryRejection};
 use axum::extract::{Path, Query, State};
 use axum::http::{HeaderValue, StatusCode, header};
@@ -190,4 +190,38 @@ pub(super) async fn roadmap(
         body,
     )
         .into_response())
+}
+
+/// `GET /v1/scenes/{scene_id}/robot`: the scene's robot model (links, joints, collision
+/// shapes; [`armplan_api::robot`]), in any build state (building, ready or failed), from
+/// the definition in memory or the store.
+///
+/// # Errors
+/// `404 unknown_scene` when neither memory nor the store knows the scene; `500 internal`
+/// if a stored definition's robot no longer converts (a scene is stored only once
+/// accepted), and `503 overloaded` when the worker pool is full.
+pub(super) async fn robot(
+    State(state): State<AppState>,
+    path: std::result::Result<Path<String>, PathRejection>,
+) -> Result<Json<RobotModel>> {
+    let id = scene_id(path)?;
+    let Some((_, scene)) = state.scenes().lookup(&id).await? else {
+        return Err(Error::unknown_scene(&id));
+    };
+    // Reading a URDF robot parses its document and samples its self-collision pairs: off
+    // the runtime.
+    let model = state
+        .plans()
+        .run(move || {
+            convert::robot(&scene.robot, "robot")
+                .map(|r| convert::robot_model(&id, &r))
+                .map_err(|e| {
+                    Error::internal(format!(
+                        "scene {id}: its robot no longer converts: {}",
+                        e.problem().detail
+                    ))
+                })
+        })
+        .await??;
+    Ok(Json(model))
 }

@@ -13,7 +13,7 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn spec() -> Value {
+pub(crate) fn spec() -> Value {
     let text = std::fs::read_to_string(root().join("openapi.yaml")).unwrap();
     serde_norway::from_str(&text).expect("openapi.yaml parses")
 }
@@ -98,7 +98,7 @@ fn media_types<'a>(v: &'a Value, at: String, out: &mut Vec<(String, &'a Value)>)
 }
 
 /// A validator for `schema` (a fragment of the spec whose `$ref`s point into it).
-fn validator(spec: &Value, schema: &Value) -> jsonschema::Validator {
+pub(crate) fn validator(spec: &Value, schema: &Value) -> jsonschema::Validator {
     let mut doc = schema.clone();
     if let Value::Object(m) = &mut doc {
         m.insert("components".into(), spec["components"].clone());

@@ -16,5 +16,6 @@ mod hash;
 mod lifecycle;
 mod limits;
 mod regression;
+mod robot_model;
 mod routes;
 mod urdf;
