@@ -7,7 +7,9 @@
 // checks the page's FK against POST /v1/fk, plans the paper query, checks that the path is
 // drawn and the animation runs (and pauses, and scrubs), saves a screenshot to
 // docs/viewer.png (SCREENSHOT overrides), opens a scene by id that only the service knows
-// and checks that its obstacles are drawn, and checks that API errors are shown with their
+// and checks that its obstacles are drawn, loads a Panda scene and checks that the arm is
+// drawn from its model (GET /v1/scenes/{id}/robot) with the service's FK and turns with a
+// joint slider on the canvas, and checks that API errors are shown with their
 // code, that the plan result and the error panel fit a 1400 x 900 screen, that a failed
 // Open clears the previous scene, and that every entry of the Example menu loads. Every
 // request the page makes must go to the server's origin (the page works offline). Ends with "N passed, N failed"; exit status 1 on any failure.
@@ -231,6 +233,35 @@ try {
   await waitState((s) => s.scene.status !== 'building', BUILD_TIMEOUT_MS, 'the build of the scene opened by id');
   s = await state();
   check('the scene opened by id becomes ready', s.scene.status === 'ready' && s.drawn.obstacles === 3, `${s.scene.status}, ${s.drawn.obstacles} obstacles`);
+
+  // ---- a URDF robot is drawn from its model and moves ----
+  const pandaScene = { robot: 'panda', obstacles: [{ type: 'box', center: [0.6, 0, -0.02], size: [0.8, 1.2, 0.04] }], roadmap: { samples: 200, seed: 3 } };
+  await page.fill('#scene-json', JSON.stringify(pandaScene, null, 2));
+  await page.click('#load-scene');
+  await waitState((s) => (s.robot && s.robot.kind === 'tree') || s.error, 30000, 'the Panda model');
+  s = await state();
+  check('the Panda is drawn from its model', !s.error && s.robot.dof === 7 && s.robot.tip === 'panda_link7' && s.drawn.links === 13 && s.drawn.shapes === 59 && s.drawn.obstacles === 1, JSON.stringify({ robot: s.robot, drawn: s.drawn, error: s.error }));
+  const pandaQ = [0.3, -0.5, 0.2, -2.0, 0.4, 1.8, 0.6];
+  const pandaFk = await page.evaluate(async (q) => {
+    const r = await fetch('/v1/fk', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify({ robot: 'panda', joints: q }) });
+    const body = await r.json();
+    const mine = window.__armplan.fk(q);
+    let err = 0;
+    body.links.forEach((l, k) => l.origin.forEach((v, i) => { err = Math.max(err, Math.abs(v - mine[k].origin[i])); }));
+    return { err, links: body.links.length, mine: mine.length };
+  }, pandaQ);
+  check('page FK of the Panda equals POST /v1/fk links', pandaFk.links === pandaFk.mine && pandaFk.err < 1e-9, `max error ${pandaFk.err.toExponential(2)} over ${pandaFk.links} links`);
+  const viewShot = async () => {
+    await page.waitForTimeout(200); // a frame renders the pose
+    return (await page.locator('#view canvas').screenshot()).toString('base64');
+  };
+  const setSlider = (i, v) => page.$eval(`#pose-sliders input[data-joint="${i}"]`, (el, v) => { el.value = String(v); el.dispatchEvent(new Event('input', { bubbles: true })); }, v);
+  await setSlider(0, 0);
+  const shot1 = await viewShot();
+  await setSlider(0, 1.5);
+  const shot2 = await viewShot();
+  s = await state();
+  check('a joint slider turns the Panda on the canvas', shot1 !== shot2 && Math.abs(s.animation.pose[0] - 1.5) < 0.01, `pose ${JSON.stringify(s.animation.pose)}`);
 
   // ---- errors are shown with their code ----
   const badScene = { robot: 'pi-5dof', obstacles: [{ type: 'box', center: [6.5, 15.5, 9], size: [10, -13, 10] }] };

@@ -58,6 +58,7 @@ export const api = {
   createScene: (scene) => call('POST', '/v1/scenes', scene),
   scene: (id) => call('GET', `/v1/scenes/${encodeURIComponent(id)}`),
   roadmap: (id, limit) => call('GET', `/v1/scenes/${encodeURIComponent(id)}/roadmap?limit=${limit}`),
+  robotModel: (id) => call('GET', `/v1/scenes/${encodeURIComponent(id)}/robot`),
   plan: (req) => call('POST', '/v1/plan', req),
   fk: (robot, joints) => call('POST', '/v1/fk', { robot, joints }),
 };

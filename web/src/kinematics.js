@@ -1,10 +1,15 @@
-// Forward kinematics from a DH table, the same model as the service's core
-// (core/src/robot/fk.rs): frame 0 is the world, frame k the pose after k link transforms,
-// and the links are capsules between consecutive frame origins.
+// Forward kinematics, the same models as the service's core.
+//
+// DH robots (core/src/robot/fk.rs): frame 0 is the world, frame k the pose after k link
+// transforms, and the links are capsules between consecutive frame origins.
 //
 // modified (Craig): T_i = Rx(alpha) Dx(a) Rz(theta) Dz(d)
 // standard:         T_i = Rz(theta) Dz(d) Dx(a) Rx(alpha)
 // with theta = q_i + theta_offset.
+//
+// Tree robots (URDF; the model of GET /v1/scenes/{id}/robot): link frame = parent frame *
+// (origin, rotation) * motion, the motion a rotation by q[joint] about `axis` (revolute,
+// continuous) or a translation by q[joint] along it (prismatic); link 0 is the base.
 
 const PI = Math.PI;
 const H = PI / 2;
@@ -46,7 +51,7 @@ export function resolveRobot(robot) {
     min: j.min ?? -PI,
     max: j.max ?? PI,
   }));
-  return { convention: dh.convention ?? 'modified', joints, radius, dof: n, reach: reach(joints) };
+  return { kind: 'dh', convention: dh.convention ?? 'modified', joints, radius, dof: n, reach: reach(joints) };
 }
 
 function reach(joints) {
@@ -89,10 +94,12 @@ function local(conv, j, q) {
 }
 
 /**
- * Frames of `q` for `robot` (from resolveRobot): `dof + 1` entries `{ origin, R }`, the
- * rotation row-major; the end effector is the last origin.
+ * Frames of `q` for `robot` (from resolveRobot or treeRobot), `{ origin, R }` with the
+ * rotation row-major: a DH robot's `dof + 1` frames (the end effector is the last
+ * origin), a tree robot's link poses (linkPoses).
  */
 export function frames(robot, q) {
+  if (robot.kind === 'tree') return linkPoses(robot, q);
   let R = [1, 0, 0, 0, 1, 0, 0, 0, 1];
   let p = [0, 0, 0];
   const out = [{ origin: p, R }];
@@ -106,13 +113,14 @@ export function frames(robot, q) {
   return out;
 }
 
-/** Frame origins of `q`: `dof + 1` points, world origin first, end effector last. */
+/** Frame origins of `q`: a DH robot's `dof + 1` points (world origin first, end effector last), a tree robot's link origins. */
 export function origins(robot, q) {
   return frames(robot, q).map((f) => f.origin);
 }
 
-/** The end-effector point of `q`. */
+/** The end-effector point of `q`: the last DH frame's origin, or the tip link's. */
 export function endEffector(robot, q) {
+  if (robot.kind === 'tree') return linkPoses(robot, q)[robot.tip].origin;
   const o = origins(robot, q);
   return o[o.length - 1];
 }
@@ -141,4 +149,82 @@ export function quaternion(R) {
 /** Linear joint interpolation between two configurations, `s` in [0, 1]. */
 export function lerpJoints(a, b, s) {
   return a.map((v, i) => v + (b[i] - v) * s);
+}
+
+// ---------- tree robots ----------
+
+/** The service's URDF presets (core/src/robot/preset.rs). */
+export const URDF_PRESETS = ['panda', 'ur5'];
+
+/** Whether a scene's `robot` field is a URDF robot (a URDF preset or `{ urdf, ... }`). */
+export function isUrdfRobot(robot) {
+  if (typeof robot === 'string') return URDF_PRESETS.includes(robot);
+  return !!robot && typeof robot === 'object' && typeof robot.urdf === 'string';
+}
+
+/**
+ * The robot of a model answer (GET /v1/scenes/{id}/robot): `{ kind: 'tree', model, dof,
+ * joints: [{ name, min, max }], tip, reach }`, `reach` bounding the distance of any link
+ * origin from the base (the sum of every link offset and prismatic travel) plus the
+ * largest shape; throws on an answer without links.
+ */
+export function treeRobot(model) {
+  if (!model || !Array.isArray(model.links) || !model.links.length) {
+    throw new Error('the robot model has no links');
+  }
+  const joints = model.joint_names.map((name, i) => ({ name, min: model.limits[i][0], max: model.limits[i][1] }));
+  let reach = 0;
+  for (const l of model.links) {
+    reach += Math.hypot(...l.origin);
+    if (l.joint_type === 'prismatic') reach += Math.max(Math.abs(joints[l.joint].min), Math.abs(joints[l.joint].max));
+  }
+  const size = (s) => Math.hypot(...s.origin) + (s.radius ?? 0)
+    + Math.hypot(...(s.size ?? [0, 0, 0])) / 2 + (s.length ?? 0) / 2
+    + Math.max(0, ...[s.a, s.b, ...(s.points ?? [])].filter(Boolean).map((p) => Math.hypot(...p)));
+  reach += Math.max(0, ...(model.shapes ?? []).map(size));
+  return { kind: 'tree', model, dof: joints.length, joints, tip: model.tip, reach };
+}
+
+/** The row-major rotation of a unit quaternion [w, x, y, z]. */
+export function rotationMatrix([w, x, y, z]) {
+  return [
+    1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+    2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+    2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+  ];
+}
+
+function axisAngle(axis, angle) {
+  const h = angle / 2;
+  const s = Math.sin(h);
+  return rotationMatrix([Math.cos(h), axis[0] * s, axis[1] * s, axis[2] * s]);
+}
+
+/**
+ * Every link's pose `{ origin, R }` (rotation row-major) in the base frame for joint
+ * vector `q`, in the model's link order (parents first): parent * origin * motion.
+ */
+export function linkPoses(robot, q) {
+  const out = [];
+  for (const l of robot.model.links) {
+    let R = rotationMatrix(l.rotation);
+    let p = l.origin;
+    if (l.joint !== null && l.joint !== undefined) {
+      const v = q[l.joint] ?? 0;
+      if (l.joint_type === 'prismatic') {
+        const d = apply(R, l.axis.map((x) => x * v));
+        p = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
+      } else {
+        R = mul(R, axisAngle(l.axis, v));
+      }
+    }
+    if (l.parent === null || l.parent === undefined) {
+      out.push({ origin: p, R });
+    } else {
+      const parent = out[l.parent];
+      const d = apply(parent.R, p);
+      out.push({ origin: [parent.origin[0] + d[0], parent.origin[1] + d[1], parent.origin[2] + d[2]], R: mul(parent.R, R) });
+    }
+  }
+  return out;
 }

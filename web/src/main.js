@@ -1,7 +1,7 @@
 // armplan viewer: load a scene, watch it build, plan, and play the motion.
 import './style.css';
 import { api, ApiError } from './api.js';
-import { resolveRobot, frames, origins, endEffector } from './kinematics.js';
+import { resolveRobot, treeRobot, isUrdfRobot, frames, origins, endEffector } from './kinematics.js';
 import { Timeline, densify } from './animation.js';
 import { View3D } from './view3d.js';
 
@@ -161,16 +161,22 @@ function useExample(name) {
   }
 }
 
-/** Start and goal for a scene without a query: the paper's for `pi-5dof`, else the pose nearest zero. */
-function defaultEndpoints(scene) {
+/**
+ * Start and goal for a scene without a query: the paper's for `pi-5dof`, else the pose
+ * nearest zero of `robot` (default: the scene's DH robot). A URDF robot's joints are known
+ * only from its model (once the scene is loaded): without `robot`, nothing changes.
+ */
+function defaultEndpoints(scene, robot = null) {
   if (scene.robot === 'pi-5dof') {
     setEndpoint('start', { joints: PAPER_QUERY.start });
     setEndpoint('goal', { joints: PAPER_QUERY.goal });
-  } else {
-    const mid = resolveRobot(scene.robot).joints.map((j) => +(Math.max(j.min, Math.min(j.max, 0))).toFixed(3));
-    setEndpoint('start', { joints: mid });
-    setEndpoint('goal', { joints: mid });
+    return;
   }
+  const arm = robot || (isUrdfRobot(scene.robot) ? null : resolveRobot(scene.robot));
+  if (!arm) return;
+  const mid = arm.joints.map((j) => +(Math.max(j.min, Math.min(j.max, 0))).toFixed(3));
+  setEndpoint('start', { joints: mid });
+  setEndpoint('goal', { joints: mid });
 }
 
 /** Whether the start and goal fit `robot` (joint vectors of its length, or points). */
@@ -267,6 +273,7 @@ function buildSliders() {
     const lab = document.createElement('label');
     const name = document.createElement('span');
     name.textContent = `q${i + 1}`;
+    if (j.name) name.title = j.name;
     const r = Object.assign(document.createElement('input'), { type: 'range', min: j.min, max: j.max, step: 0.01, value: 0 });
     r.dataset.joint = i;
     const val = document.createElement('span');
@@ -307,12 +314,19 @@ $('pose-to-goal').addEventListener('click', () => view.pose && setEndpoint('goal
 
 // ---------- scenes ----------
 
-function drawScene(scene) {
+/**
+ * Draws `scene` (or nothing): its obstacles and its robot, a DH robot from the scene's
+ * definition, a URDF robot from `model` (its GET /v1/scenes/{id}/robot answer; without it
+ * the arm is not drawn).
+ */
+function drawScene(scene, model = null) {
   st.scene = scene;
   st.robot = null;
+  const urdf = !!scene && isUrdfRobot(scene.robot);
   if (scene) {
     try {
-      st.robot = resolveRobot(scene.robot);
+      if (model) st.robot = treeRobot(model);
+      else if (!urdf) st.robot = resolveRobot(scene.robot);
     } catch (e) {
       showError(e);
     }
@@ -321,7 +335,9 @@ function drawScene(scene) {
   view.setExtent(reach > 0 ? reach : 30);
   view.setObstacles(scene ? scene.obstacles : []);
   view.setRobot(st.robot);
-  $('view-hint').textContent = scene ? '' : 'scene definition not known to this page: obstacles and arm are not drawn';
+  $('view-hint').textContent = !scene
+    ? 'scene definition not known to this page: obstacles and arm are not drawn'
+    : (urdf && !st.robot ? 'URDF robot: the arm is drawn once the scene is loaded' : '');
   buildSliders();
   poseFromStart();
   updateMarkers();
@@ -377,6 +393,21 @@ function showSceneStatus(body) {
   if (body.status === 'ready' && $('show-roadmap').checked && !st.roadmap) loadRoadmap();
 }
 
+/**
+ * The robot model of scene `status` (a POST or GET /v1/scenes answer) when its robot is a
+ * URDF robot (`robot.tip_link` set), else null; a failed request shows its error and
+ * answers null.
+ */
+async function fetchModel(status) {
+  if (!status.robot || !status.robot.tip_link) return null;
+  try {
+    return (await api.robotModel(status.scene_id)).body;
+  } catch (e) {
+    showError(e);
+    return null;
+  }
+}
+
 function stopPolling() {
   if (st.pollTimer) clearTimeout(st.pollTimer);
   st.pollTimer = null;
@@ -410,9 +441,15 @@ async function loadScene() {
   try {
     const r = await api.createScene(text); // the service judges the JSON, malformed or not
     const scene = JSON.parse(text);
+    const model = await fetchModel(r.body);
     resetPlan();
     resetRoadmap();
-    drawScene(scene);
+    drawScene(scene, model);
+    // A URDF robot's joints were not known before its model came.
+    if (model && st.robot && !endpointsFit(st.robot)) {
+      defaultEndpoints(scene, st.robot);
+      poseFromStart();
+    }
     rememberScene(r.body.scene_id, text);
     showSceneStatus(r.body);
     if (r.body.status === 'building') poll(r.body.scene_id);
@@ -440,9 +477,9 @@ async function openScene(id) {
       $('example').value = '';
       rememberScene(r.body.scene_id, text);
     }
-    drawScene(text ? JSON.parse(text) : null);
+    drawScene(text ? JSON.parse(text) : null, await fetchModel(r.body));
     if (st.robot && !endpointsFit(st.robot)) {
-      defaultEndpoints(st.scene);
+      defaultEndpoints(st.scene, st.robot);
       poseFromStart();
     }
     showSceneStatus(r.body);
@@ -650,7 +687,7 @@ window.__armplan = {
       webgl: view.webgl,
       framesRendered: view.frameCount,
       scene: { id: st.sceneId, status: st.sceneStatus, stats: st.stats, known: !!st.scene },
-      robot: st.robot ? { dof: st.robot.dof } : null,
+      robot: st.robot ? { dof: st.robot.dof, kind: st.robot.kind, tip: st.robot.kind === 'tree' ? st.robot.model.links[st.robot.tip].name : null } : null,
       drawn: { ...view.counts },
       plan: st.plan ? { status: st.plan.status, waypoints: st.plan.path ? st.plan.path.waypoints.length : 0, cache: st.plan.cache } : null,
       animation: {
@@ -664,7 +701,7 @@ window.__armplan = {
       errors: st.errors,
     };
   },
-  /** The page's FK of `joints` for `robot` (default: the scene's): frame origins and quaternions. */
+  /** The page's FK of `joints` for `robot` (a DH robot; default: the scene's, a tree robot's being its link poses): frame origins. */
   fk(joints, robot) {
     const r = robot ? resolveRobot(robot) : st.robot;
     return frames(r, joints).map((f) => ({ origin: f.origin }));

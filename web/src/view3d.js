@@ -1,9 +1,10 @@
-// The 3D view: world z up, the robot's units. Obstacles, the arm as capsules, the
-// roadmap, the planned path's end-effector trace, start/goal markers, and picking.
+// The 3D view: world z up, the robot's units. Obstacles, the arm (a DH robot as capsules
+// between its frame origins, a tree robot as its links' collision shapes), the roadmap,
+// the planned path's end-effector trace, start/goal markers, and picking.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { ConvexGeometry } from 'three/addons/geometries/ConvexGeometry.js';
-import { origins } from './kinematics.js';
+import { origins, linkPoses, quaternion } from './kinematics.js';
 
 const SHEET_COLOURS = [0x1f77b4, 0xff7f0e, 0x2ca02c, 0x9467bd, 0x8c564b, 0xe377c2];
 const UP = new THREE.Vector3(0, 0, 1);
@@ -25,6 +26,48 @@ function disposeGroup(g) {
     if (o.material) [].concat(o.material).forEach((m) => m.dispose());
   });
   g.clear();
+}
+
+/**
+ * The mesh of a robot model's collision shape in its shape frame (`ball`: a shared unit
+ * sphere), or null for an unknown type. Three's cylinders and capsules run along y; the
+ * model's cylinders along the shape frame's z, its capsules from `a` to `b`.
+ */
+function shapeMesh(s, ball, mat) {
+  switch (s.type) {
+    case 'sphere': {
+      const m = new THREE.Mesh(ball, mat);
+      m.scale.setScalar(s.radius);
+      return m;
+    }
+    case 'box':
+      return new THREE.Mesh(new THREE.BoxGeometry(...s.size), mat);
+    case 'cylinder': {
+      const g = new THREE.CylinderGeometry(s.radius, s.radius, s.length, 24);
+      g.rotateX(Math.PI / 2);
+      return new THREE.Mesh(g, mat);
+    }
+    case 'capsule': {
+      const a = v3(s.a), b = v3(s.b);
+      const len = a.distanceTo(b);
+      const m = new THREE.Mesh(new THREE.CapsuleGeometry(s.radius, len, 8, 16), mat);
+      m.position.copy(a.clone().add(b).multiplyScalar(0.5));
+      if (len > 0) m.quaternion.setFromUnitVectors(Y, b.clone().sub(a).normalize());
+      return m;
+    }
+    case 'hull': {
+      let g;
+      try {
+        g = new ConvexGeometry(s.points.map(v3));
+      } catch {
+        // Too few or coplanar points: their point cloud.
+        return new THREE.Points(new THREE.BufferGeometry().setFromPoints(s.points.map(v3)), new THREE.PointsMaterial({ size: 3, sizeAttenuation: false }));
+      }
+      return new THREE.Mesh(g, mat);
+    }
+    default:
+      return null;
+  }
 }
 
 export class View3D {
@@ -56,7 +99,7 @@ export class View3D {
       this.groups[name].name = name;
       this.scene.add(this.groups[name]);
     }
-    this.counts = { obstacles: 0, roadmapPoints: 0, roadmapEdges: 0, tracePoints: 0, waypoints: 0, links: 0 };
+    this.counts = { obstacles: 0, roadmapPoints: 0, roadmapEdges: 0, tracePoints: 0, waypoints: 0, links: 0, shapes: 0 };
     this.scale = 30;
     this.robot = null;
     this.pickHandler = null;
@@ -195,7 +238,7 @@ export class View3D {
     }
   }
 
-  /** The robot to draw (from resolveRobot), or null. */
+  /** The robot to draw (from resolveRobot or treeRobot), or null. */
   setRobot(robot) {
     this.dirty = true;
     disposeGroup(this.groups.arm);
@@ -203,7 +246,12 @@ export class View3D {
     this.links = [];
     this.joints = [];
     this.counts.links = 0;
+    this.counts.shapes = 0;
     if (!robot) return;
+    if (robot.kind === 'tree') {
+      this._setTree(robot);
+      return;
+    }
     const linkMat = new THREE.MeshStandardMaterial({ color: 0x5d6d7e, roughness: 0.45, metalness: 0.2 });
     const jointMat = new THREE.MeshStandardMaterial({ color: 0x2e4053, roughness: 0.4, metalness: 0.2 });
     const cyl = new THREE.CylinderGeometry(1, 1, 1, 24, 1, true);
@@ -227,10 +275,55 @@ export class View3D {
     this.counts.links = robot.dof;
   }
 
-  /** Pose the arm at joint vector `q`; returns the frame origins. */
+  /**
+   * A tree robot: one group per link (posed by setPose) holding its collision shapes in
+   * the link frame; links alternate two greys so neighbours stand apart.
+   */
+  _setTree(robot) {
+    const mats = [0x5d6d7e, 0x85929e].map((color) => new THREE.MeshStandardMaterial({ color, roughness: 0.45, metalness: 0.2 }));
+    const ball = new THREE.SphereGeometry(1, 20, 12);
+    this.links = robot.model.links.map((l) => {
+      const g = new THREE.Group();
+      g.name = l.name;
+      this.groups.arm.add(g);
+      return g;
+    });
+    for (const s of robot.model.shapes) {
+      const mesh = shapeMesh(s, ball, mats[s.link % 2]);
+      if (!mesh) continue;
+      // The shape frame in the link frame; the mesh inside it.
+      const frame = new THREE.Group();
+      frame.position.copy(v3(s.origin));
+      frame.quaternion.copy(quat(s.rotation));
+      frame.add(mesh);
+      frame.userData.shape = s.type;
+      this.links[s.link].add(frame);
+      this.counts.shapes++;
+    }
+    const tool = new THREE.Mesh(new THREE.SphereGeometry(1, 16, 8), new THREE.MeshStandardMaterial({ color: 0xf1c40f }));
+    tool.scale.setScalar(this.scale * 0.012);
+    this.tool = tool;
+    this.groups.arm.add(tool);
+    this.counts.links = this.links.length;
+  }
+
+  /**
+   * Pose the arm at joint vector `q`; returns the frame origins (DH) or the link origins
+   * (tree).
+   */
   setPose(q) {
     this.dirty = true;
     if (!this.robot) return null;
+    if (this.robot.kind === 'tree') {
+      const poses = linkPoses(this.robot, q);
+      poses.forEach((p, k) => {
+        this.links[k].position.copy(v3(p.origin));
+        this.links[k].quaternion.copy(quat(quaternion(p.R)));
+      });
+      this.tool.position.copy(v3(poses[this.robot.tip].origin));
+      this.pose = q.slice();
+      return poses.map((p) => p.origin);
+    }
     const o = origins(this.robot, q);
     for (let i = 0; i < this.robot.dof; i++) {
       const a = v3(o[i]), b = v3(o[i + 1]);
