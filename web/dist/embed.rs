@@ -2,9 +2,9 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
-        "assets/index-C3gbBJIY.js",
-        "\"fc57c1eac759a64c8458af98f559d24d\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-C3gbBJIY.js")),
+        "assets/index-C5EI33I_.js",
+        "\"da8fcd1375f4acef20a02747ceb02c54\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-C5EI33I_.js")),
     ),
     (
         "assets/index-COyN0fGY.css",
@@ -13,7 +13,7 @@
     ),
     (
         "index.html",
-        "\"b4ddfb03785d120e1b07edff779ce7c7\"",
+        "\"daee60fefa2c8654181a14507f88c973\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]
