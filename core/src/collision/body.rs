@@ -194,6 +194,12 @@ impl Body {
     /// body's AABB (zero inside it, and for a body without one).
     #[inline]
     pub fn aabb_point_distance(&self, c: &Point3) -> Real {
+        self.aabb_point_distance_sq(c).sqrt()
+    }
+
+    /// The square of [`Body::aabb_point_distance`].
+    #[inline]
+    pub fn aabb_point_distance_sq(&self, c: &Point3) -> Real {
         match &self.aabb {
             None => 0.0,
             Some(b) => {
@@ -204,7 +210,7 @@ impl Body {
                         d2 += gap * gap;
                     }
                 }
-                d2.sqrt()
+                d2
             }
         }
     }
@@ -409,12 +415,14 @@ pub(crate) fn segment_aabb(a: &Point3, b: &Point3, r: Real) -> Aabb {
 
 /// Distance from point `p` (cylinder coordinates) to the solid cylinder of `radius` about
 /// the z axis, `|z| <= half_height`; 0 inside. Exact: the radial and axial excesses are
-/// orthogonal, so outside both it is their hypotenuse.
+/// orthogonal, so outside both it is their hypotenuse (plain square roots: libm's `hypot`
+/// guards against overflow that coordinates bounded by `MAX_COORDINATE` cannot reach, at
+/// several times the cost).
 fn point_cylinder_distance(p: &Point3, radius: Real, half_height: Real) -> Real {
-    let dr = p.x.hypot(p.y) - radius;
+    let dr = (p.x * p.x + p.y * p.y).sqrt() - radius;
     let dz = p.z.abs() - half_height;
     match (dr > 0.0, dz > 0.0) {
-        (true, true) => dr.hypot(dz),
+        (true, true) => (dr * dr + dz * dz).sqrt(),
         (true, false) => dr,
         (false, true) => dz,
         (false, false) => 0.0,

@@ -243,7 +243,7 @@ impl CollisionChecker {
         for (k, bound) in self.robot.body().bounds().iter().enumerate() {
             let reach = bound.radius + self.margin;
             for obstacle in &self.bodies {
-                if obstacle.aabb_point_distance(&p.centers[k]) > reach {
+                if obstacle.aabb_point_distance_sq(&p.centers[k]) > reach * reach {
                     continue;
                 }
                 if bound
@@ -279,11 +279,16 @@ impl CollisionChecker {
     /// spheres do not meet are skipped).
     fn pairs_apart(&self, p: &Posture) -> bool {
         let body = self.robot.body();
-        let pairs = body.pairs();
+        let (pairs, bounds) = (body.pairs(), body.bounds());
+        let apart = |c: Point3, r: Real, k: usize| {
+            let reach = r + bounds[k].radius;
+            (c - p.centers[k]).norm_squared() > reach * reach
+        };
         body.groups().iter().all(|g| {
-            self.group_gap(p, g) > 0.0
-                || self.runs(p, g).all(|(run, gap)| {
-                    gap > 0.0
+            apart(p.centers[g.a], bounds[g.a].radius, g.b)
+                || runs(pairs, g).all(|run| {
+                    let (c, r) = self.shape_ball(p, pairs[run.start].a);
+                    apart(c, r, body.bound_of(pairs[run.start].b))
                         || pairs[run]
                             .iter()
                             .all(|pair| self.pair_distance(p, pair) > 0.0)
@@ -291,32 +296,15 @@ impl CollisionChecker {
         })
     }
 
-    /// The pairs of group `g` in runs sharing their first shape, each with a lower bound
-    /// on the distance of its pairs: the gap between that shape's bounding ball and the
-    /// other bound's sphere (negative when they overlap).
-    pub(crate) fn runs<'a>(
-        &'a self,
-        p: &'a Posture,
-        g: &'a PairGroup,
-    ) -> impl Iterator<Item = (std::ops::Range<usize>, Real)> + 'a {
+    /// A lower bound on the distance between the pairs of `run` (pairs sharing their
+    /// first shape, [`runs`]) in posture `p`: the gap between that shape's ball and the
+    /// bounding sphere of the other shapes' link (negative when they overlap).
+    pub(crate) fn run_gap(&self, p: &Posture, run: &std::ops::Range<usize>) -> Real {
         let body = self.robot.body();
-        let pairs = body.pairs();
-        let mut k = g.pairs.start;
-        std::iter::from_fn(move || {
-            if k >= g.pairs.end {
-                return None;
-            }
-            let a = pairs[k].a;
-            let end = (k..g.pairs.end)
-                .find(|&j| pairs[j].a != a)
-                .unwrap_or(g.pairs.end);
-            let other = body.bound_of(pairs[k].b);
-            let (c, r) = self.shape_ball(p, a);
-            let gap = (c - p.centers[other]).norm() - r - body.bounds()[other].radius;
-            let run = k..end;
-            k = end;
-            Some((run, gap))
-        })
+        let first = body.pairs()[run.start];
+        let other = body.bound_of(first.b);
+        let (c, r) = self.shape_ball(p, first.a);
+        (c - p.centers[other]).norm() - r - body.bounds()[other].radius
     }
 
     /// A ball containing shape `s` in posture `p`: centre and radius.
@@ -465,6 +453,27 @@ impl CollisionChecker {
             }
         }
     }
+}
+
+/// The pairs of group `g` in runs sharing their first shape (pairs are sorted by group,
+/// then shape).
+pub(crate) fn runs<'a>(
+    pairs: &'a [SelfPair],
+    g: &'a PairGroup,
+) -> impl Iterator<Item = std::ops::Range<usize>> + 'a {
+    let mut k = g.pairs.start;
+    std::iter::from_fn(move || {
+        if k >= g.pairs.end {
+            return None;
+        }
+        let a = pairs[k].a;
+        let end = (k..g.pairs.end)
+            .find(|&j| pairs[j].a != a)
+            .unwrap_or(g.pairs.end);
+        let run = k..end;
+        k = end;
+        Some(run)
+    })
 }
 
 /// The link pairs of `robot`'s self-collision pairs that collide in every one of

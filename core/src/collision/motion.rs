@@ -103,7 +103,8 @@ impl CollisionChecker {
                 if gap > 0.0 && (*gb == 0.0 || gap >= rho * gb) {
                     continue;
                 }
-                for (run, gap) in self.runs(&posture, g) {
+                for run in super::runs(pairs, g) {
+                    let gap = self.run_gap(&posture, &run);
                     if gap > 0.0 && (*gb == 0.0 || gap >= rho * gb) {
                         continue;
                     }
