@@ -41,6 +41,14 @@ pub struct Limits {
     /// before any work (`422 limit_exceeded`), and a build that runs longer is stopped
     /// (`422 scene_failed`).
     pub build_ms: u64,
+    /// Largest URDF document (bytes), and largest mesh file of a URDF robot.
+    pub urdf_bytes: usize,
+    /// Most links (and most joints) of a URDF document.
+    pub robot_links: usize,
+    /// Most collision geometries of a URDF robot (at most the core's `MAX_SHAPES`).
+    pub robot_shapes: usize,
+    /// Most triangles (and vertices) of a URDF robot's mesh file.
+    pub robot_mesh_triangles: usize,
 }
 
 impl Default for Limits {
@@ -55,6 +63,29 @@ impl Default for Limits {
             timeout_ms: 10_000,
             export_points: 30_000,
             build_ms: 120_000,
+            urdf_bytes: 4 << 20,
+            robot_links: 256,
+            robot_shapes: armplan_core::robot::MAX_SHAPES,
+            robot_mesh_triangles: 200_000,
+        }
+    }
+}
+
+impl Limits {
+    /// No bound of this service, only the core's own: for definitions accepted before
+    /// (a stored scene, a prepared scene's robot), which limits set since must not
+    /// refuse.
+    pub fn unbounded() -> Self {
+        Self {
+            samples: usize::MAX,
+            obstacles: usize::MAX,
+            mesh_triangles: usize::MAX,
+            build_ms: u64::MAX,
+            urdf_bytes: usize::MAX,
+            robot_links: usize::MAX,
+            robot_shapes: armplan_core::robot::MAX_SHAPES,
+            robot_mesh_triangles: usize::MAX,
+            ..Self::default()
         }
     }
 }
@@ -238,6 +269,19 @@ pub struct ServeArgs {
     /// Largest roadmap export `limit` (points).
     #[arg(long, env = "ARMPLAN_MAX_EXPORT_POINTS", default_value_t = Limits::default().export_points)]
     pub max_export_points: usize,
+    /// Largest URDF document, and largest mesh file of a URDF robot (bytes).
+    #[arg(long, env = "ARMPLAN_MAX_URDF_BYTES", default_value_t = Limits::default().urdf_bytes)]
+    pub max_urdf_bytes: usize,
+    /// Most links (and joints) of a URDF robot.
+    #[arg(long, env = "ARMPLAN_MAX_ROBOT_LINKS", default_value_t = Limits::default().robot_links)]
+    pub max_robot_links: usize,
+    /// Most collision geometries of a URDF robot (spheres, boxes, cylinders, meshes; at
+    /// most 1024).
+    #[arg(long, env = "ARMPLAN_MAX_ROBOT_SHAPES", default_value_t = Limits::default().robot_shapes)]
+    pub max_robot_shapes: usize,
+    /// Most triangles (and vertices) of a URDF robot's mesh file.
+    #[arg(long, env = "ARMPLAN_MAX_ROBOT_MESH_TRIANGLES", default_value_t = Limits::default().robot_mesh_triangles)]
+    pub max_robot_mesh_triangles: usize,
     /// A build's time budget (milliseconds): a scene whose build is estimated to take
     /// longer is refused before any work (422 limit_exceeded, naming the estimate), and a
     /// build that runs longer is stopped (422 scene_failed).
@@ -300,6 +344,10 @@ impl ServeArgs {
                 timeout_ms: self.max_timeout_ms,
                 export_points: self.max_export_points,
                 build_ms: self.max_build_ms,
+                urdf_bytes: self.max_urdf_bytes,
+                robot_links: self.max_robot_links,
+                robot_shapes: self.max_robot_shapes.min(armplan_core::robot::MAX_SHAPES),
+                robot_mesh_triangles: self.max_robot_mesh_triangles,
             },
             build_concurrency: self.build_concurrency.max(1),
             build_queue: self.build_queue,

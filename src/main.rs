@@ -28,7 +28,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Serve the HTTP API.
-    Serve(ServeArgs),
+    Serve(Box<ServeArgs>),
     /// Check that a server answers `GET /healthz` with 200 (exit status 0) or not (1).
     Healthcheck {
         /// The server's address; an unspecified IP (0.0.0.0) means this host.
@@ -43,7 +43,7 @@ enum Command {
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Serve(args) => serve(args),
+        Command::Serve(args) => serve(*args),
         Command::Healthcheck { listen, timeout_ms } => {
             healthcheck(&listen, Duration::from_millis(timeout_ms))
         }

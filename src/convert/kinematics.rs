@@ -12,6 +12,7 @@ use core::robot::{Joints, JointsError};
 use super::plan::{core_elbow, core_shoulder};
 use super::policy::position;
 use super::scene::robot;
+use crate::config::Limits;
 use crate::error::Error;
 
 fn wire_elbow(e: core::robot::ik::Elbow) -> wire::Elbow {
@@ -31,10 +32,10 @@ fn wire_shoulder(s: core::robot::ik::Shoulder) -> wire::Shoulder {
 /// Forward kinematics on the wire.
 ///
 /// # Errors
-/// `invalid_robot`, and `invalid_joints` naming `joints` or `joints[i]` (wrong length,
+/// `invalid_robot` (`limit_exceeded` past the URDF limits), and `invalid_joints` naming `joints` or `joints[i]` (wrong length,
 /// out of limits).
-pub fn fk(req: &wire::FkRequest) -> Result<wire::FkResponse, Error> {
-    let robot = robot(&req.robot, "robot")?;
+pub fn fk(req: &wire::FkRequest, limits: &Limits) -> Result<wire::FkResponse, Error> {
+    let robot = robot(&req.robot, "robot", limits)?;
     robot.check_joints(&req.joints).map_err(|e| {
         let field = match &e {
             JointsError::WrongLength { .. } => "joints".to_owned(),
@@ -95,8 +96,8 @@ const IK_SEEDS: usize = 8;
 /// `1..=360`, `phi` not finite); `invalid_request` (`phi`/`elbow`/`shoulder` for an arm
 /// without the analytic solver); `invalid_joints` for a `seed` of the wrong length or
 /// out of limits.
-pub fn ik(req: &wire::IkRequest) -> Result<wire::IkResponse, Error> {
-    let robot = robot(&req.robot, "robot")?;
+pub fn ik(req: &wire::IkRequest, limits: &Limits) -> Result<wire::IkResponse, Error> {
+    let robot = robot(&req.robot, "robot", limits)?;
     for (i, v) in req.position.iter().enumerate() {
         position(&format!("position[{i}]"), *v)?;
     }

@@ -67,7 +67,7 @@ pub fn scene_hashed(
     limits: &Limits,
     cache_bytes: u64,
 ) -> Result<SceneInput, Error> {
-    let robot = robot(&s.robot, &join(prefix, "robot"))?;
+    let robot = robot(&s.robot, &join(prefix, "robot"), limits)?;
     if s.obstacles.len() > limits.obstacles {
         return Err(Error::limit(
             join(prefix, "obstacles"),
@@ -209,7 +209,7 @@ fn wire_params(p: &core::roadmap::RoadmapParams) -> wire::RoadmapParams {
 /// # Errors
 /// `invalid_robot` naming the field: an unknown preset, or a DH table that
 /// [`core::robot::Robot::new`] rejects.
-pub fn robot(r: &wire::Robot, at: &str) -> Result<core::robot::Robot, Error> {
+pub fn robot(r: &wire::Robot, at: &str, limits: &Limits) -> Result<core::robot::Robot, Error> {
     match r {
         wire::Robot::Preset(name) => core::robot::preset(name).ok_or_else(|| {
             Error::field(
@@ -221,7 +221,7 @@ pub fn robot(r: &wire::Robot, at: &str) -> Result<core::robot::Robot, Error> {
                 ),
             )
         }),
-        wire::Robot::Urdf(u) => urdf_robot(u, at),
+        wire::Robot::Urdf(u) => urdf_robot(u, at, limits),
         wire::Robot::Dh(dh) => {
             let joints = dh
                 .joints
@@ -293,9 +293,9 @@ const ALWAYS_COLLIDING_SAMPLES: usize = 1000;
 /// `invalid_robot` naming the field: `robot.urdf.<element path>` for the document,
 /// `robot.srdf...`, `robot.base_link`, `robot.tip_link`, `robot.meshes["file"]` for a
 /// mesh that is missing, not base64, not STL/OBJ, or flat.
-fn urdf_robot(u: &wire::UrdfRobot, at: &str) -> Result<core::robot::Robot, Error> {
+fn urdf_robot(u: &wire::UrdfRobot, at: &str, limits: &Limits) -> Result<core::robot::Robot, Error> {
     use base64::Engine as _;
-    use core::robot::urdf::{Geometry, UrdfError, UrdfModel, mesh, parse_srdf};
+    use core::robot::urdf::{Geometry, UrdfError, UrdfLimits, UrdfModel, mesh, parse_srdf};
     let invalid =
         |field: String, message: String| Error::field(ProblemCode::InvalidRobot, field, message);
     let urdf_error = |doc: &str, e: UrdfError| {
@@ -304,9 +304,23 @@ fn urdf_robot(u: &wire::UrdfRobot, at: &str) -> Result<core::robot::Robot, Error
             (_, Some(f)) => join(at, &format!("{doc}.{f}")),
             (_, None) => join(at, doc),
         };
-        invalid(field, e.to_string())
+        match e {
+            UrdfError::TooLarge { .. } => Error::limit(field, format!("{e} of this service")),
+            _ => invalid(field, e.to_string()),
+        }
     };
-    let model = UrdfModel::parse(&u.urdf).map_err(|e| urdf_error("urdf", e))?;
+    let urdf_limits = UrdfLimits {
+        max_bytes: limits.urdf_bytes,
+        max_links: limits.robot_links,
+        max_joints: limits.robot_links,
+        max_geometries: limits.robot_shapes,
+    };
+    let mesh_limits = mesh::MeshLimits {
+        max_bytes: limits.urdf_bytes,
+        max_triangles: limits.robot_mesh_triangles,
+        max_vertices: limits.robot_mesh_triangles,
+    };
+    let model = UrdfModel::parse_with(&u.urdf, &urdf_limits).map_err(|e| urdf_error("urdf", e))?;
     let chain = model
         .select(u.base_link.as_deref(), u.tip_link.as_deref())
         .map_err(|e| urdf_error("urdf", e))?;
@@ -340,8 +354,13 @@ fn urdf_robot(u: &wire::UrdfRobot, at: &str) -> Result<core::robot::Robot, Error
                     format!("link {link}: {filename:?} is not base64: {e}"),
                 )
             })?;
-        let vertices = mesh::read_mesh(filename, &bytes, &mesh::MeshLimits::default())
-            .map_err(|e| invalid(field.clone(), format!("link {link}: {e}")))?;
+        let vertices = mesh::read_mesh(filename, &bytes, &mesh_limits).map_err(|e| {
+            let message = format!("link {link}: {e}");
+            match e {
+                mesh::MeshError::TooLarge { .. } => Error::limit(field.clone(), message),
+                _ => invalid(field.clone(), message),
+            }
+        })?;
         let hull = mesh::convex_hull(&vertices, [1.0, 1.0, 1.0])
             .map_err(|e| invalid(field.clone(), format!("link {link}: {filename:?}: {e}")))?;
         let points: Vec<core::math::Point3> =

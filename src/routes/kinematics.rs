@@ -10,17 +10,21 @@ use crate::convert;
 use crate::error::Result;
 use crate::extract::Json;
 
-pub(super) async fn fk(Json(req): Json<FkRequest>) -> Result<Json<FkResponse>> {
-    convert::fk(&req).map(Json)
+pub(super) async fn fk(
+    State(state): State<AppState>,
+    Json(req): Json<FkRequest>,
+) -> Result<Json<FkResponse>> {
+    convert::fk(&req, &state.config().limits).map(Json)
 }
 
 pub(super) async fn ik(
     State(state): State<AppState>,
     Json(req): Json<IkRequest>,
 ) -> Result<Json<IkResponse>> {
+    let limits = state.config().limits.clone();
     state
         .plans()
-        .run(move || convert::ik(&req))
+        .run(move || convert::ik(&req, &limits))
         .await?
         .map(Json)
 }

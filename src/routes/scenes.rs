@@ -12,6 +12,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
 
 use crate::AppState;
+use crate::config::Limits;
 use crate::convert;
 use crate::error::{Error, Result};
 use crate::extract::Json;
@@ -71,7 +72,7 @@ pub(super) async fn status(
         Some((l, scene)) => Ok(Json(SceneStatus {
             // The robot as this service reads it (a stored scene's robot was valid when
             // it was prepared; were it not now, the answer just leaves `robot` out).
-            robot: convert::robot(&scene.robot, "robot")
+            robot: convert::robot(&scene.robot, "robot", &Limits::unbounded())
                 .ok()
                 .map(|r| convert::robot_info(&r)),
             scene: Some(Scene::clone(&scene)),
@@ -213,7 +214,7 @@ pub(super) async fn robot(
     let model = state
         .plans()
         .run(move || {
-            convert::robot(&scene.robot, "robot")
+            convert::robot(&scene.robot, "robot", &Limits::unbounded())
                 .map(|r| convert::robot_model(&id, &r))
                 .map_err(|e| {
                     Error::internal(format!(

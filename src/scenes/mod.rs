@@ -236,13 +236,7 @@ impl Scenes {
             let stored = store.scene(&id)?;
             // Limits may have changed since the scene was stored: only the core's own
             // bounds apply to what the store already holds.
-            let unbounded = Limits {
-                samples: usize::MAX,
-                obstacles: usize::MAX,
-                mesh_triangles: usize::MAX,
-                build_ms: u64::MAX,
-                ..Limits::default()
-            };
+            let unbounded = Limits::unbounded();
             match convert::scene(&stored.scene, "", &unbounded, u64::MAX) {
                 Ok(input) if input.scene.hash().id() == id => Some((input, stored.stats)),
                 Ok(_) => {

@@ -64,6 +64,7 @@ fn fuzz_config(dir: &std::path::Path) -> Config {
             timeout_ms: 20,
             export_points: 100,
             build_ms: 10_000,
+            ..Limits::default()
         },
         build_concurrency: 1,
         build_queue: 2,

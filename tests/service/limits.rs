@@ -344,3 +344,83 @@ async fn a_no_path_answer_and_the_metrics_name_the_same_method() {
     let label = "armplan_plans_total{status=\"no_path\",method=\"local\"}";
     assert_eq!(metric(&app, label).await, 1.0);
 }
+
+/// The URDF bounds are flags (`--max-urdf-bytes`, `--max-robot-links`,
+/// `--max-robot-shapes`, `--max-robot-mesh-triangles`): past them a robot is
+/// `422 limit_exceeded` naming the document or the mesh, wherever a robot is accepted.
+#[tokio::test]
+async fn urdf_robots_past_the_limits_are_refused() {
+    use armplan_testkit::urdf::PANDA_URDF;
+    use base64::Engine as _;
+    let small = |limits: Limits| {
+        service(Config {
+            limits,
+            ..config(None)
+        })
+        .0
+    };
+    let panda = json!({"robot": {"urdf": PANDA_URDF}});
+    let cases = [
+        (
+            Limits {
+                robot_links: 5,
+                ..Limits::default()
+            },
+            "links",
+        ),
+        (
+            Limits {
+                robot_shapes: 10,
+                ..Limits::default()
+            },
+            "collision geometries",
+        ),
+        (
+            Limits {
+                urdf_bytes: 1000,
+                ..Limits::default()
+            },
+            "bytes",
+        ),
+    ];
+    for (limits, what) in cases {
+        let app = small(limits);
+        let r = call(&app, "POST", "/v1/scenes", Some(&panda)).await;
+        assert_eq!(r.status, 422, "{what}: {:?}", r.body);
+        assert_eq!(r.code(), "limit_exceeded", "{what}: {:?}", r.body);
+        assert_eq!(r.field(), "robot.urdf", "{what}: {:?}", r.body);
+        assert!(
+            r.body["detail"].as_str().unwrap().contains(what),
+            "{:?}",
+            r.body
+        );
+        let fk = json!({"robot": panda["robot"], "joints": vec![0.0; 7]});
+        let r = call(&app, "POST", "/v1/fk", Some(&fk)).await;
+        assert_eq!(r.code(), "limit_exceeded", "{what}: {:?}", r.body);
+        // The preset is the same document, embedded: not a request's, not limited.
+        let r = call(
+            &app,
+            "POST",
+            "/v1/fk",
+            Some(&json!({"robot": "panda", "joints": vec![0.0; 7]})),
+        )
+        .await;
+        assert_eq!(r.status, 200, "{:?}", r.body);
+    }
+    // A mesh file with more triangles than allowed.
+    let obj: String = (0..6)
+        .map(|i| format!("v {i} {} 1\n", i * i))
+        .collect::<String>()
+        + "f 1 2 3\nf 2 3 4\nf 3 4 5\nf 4 5 6\n";
+    let urdf = r#"<robot name="r"><link name="a"/><link name="b"><collision><geometry><mesh filename="m.obj"/></geometry></collision></link>
+        <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#;
+    let robot = json!({"urdf": urdf, "meshes": {"m.obj": base64::engine::general_purpose::STANDARD.encode(obj)}});
+    let app = small(Limits {
+        robot_mesh_triangles: 3,
+        ..Limits::default()
+    });
+    let r = call(&app, "POST", "/v1/scenes", Some(&json!({"robot": robot}))).await;
+    assert_eq!(r.status, 422, "{:?}", r.body);
+    assert_eq!(r.code(), "limit_exceeded", "{:?}", r.body);
+    assert_eq!(r.field(), "robot.meshes[\"m.obj\"]", "{:?}", r.body);
+}
