@@ -281,3 +281,74 @@ async fn panda_pose_goals_end_at_the_pose_and_are_certified() {
         assert!(r.field().starts_with(field), "{goal}: {:?}", r.body);
     }
 }
+
+/// A Cartesian goal (position, and the full pose) of a configuration a short free motion
+/// away from the start is found, and the path certified, on the UR5: the coverage issue's
+/// "a position goal must not answer no_path when the start reaches it", for near goals.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn cartesian_goals_near_the_start_are_found_and_certified() {
+    let (app, _state) = service(config(None));
+    let scene = json!({
+        "robot": "ur5",
+        "obstacles": [{"type": "box", "center": [0.6, 0.0, 0.5], "size": [0.2, 0.2, 0.2]}],
+        "roadmap": {"samples": 200, "seed": 5}
+    });
+    let created = call(&app, "POST", "/v1/scenes", Some(&scene)).await;
+    assert!(created.status.is_success(), "{:?}", created.body);
+    let id = created.body["scene_id"].as_str().unwrap().to_owned();
+    let oracle = Oracle::new(&scene).unwrap();
+    let mut rng = armplan_testkit::rng::Rng(41);
+    let (mut tried, mut drawn) = (0, 0);
+    while tried < 4 {
+        drawn += 1;
+        assert!(
+            drawn < 200,
+            "only {tried} usable start/goal pairs in {drawn} draws"
+        );
+        let start = armplan_testkit::fixtures::free_config(&oracle, &mut rng, 0.0);
+        let goal_q: Vec<f64> = start
+            .iter()
+            .enumerate()
+            .map(|(j, v)| v + if j % 2 == 0 { 0.2 } else { -0.2 })
+            .collect();
+        if !oracle.config_valid(&goal_q)
+            || oracle
+                .verify_joints(&[start.clone(), goal_q.clone()])
+                .is_err()
+        {
+            continue;
+        }
+        tried += 1;
+        let fk = call(
+            &app,
+            "POST",
+            "/v1/fk",
+            Some(&json!({"robot": "ur5", "joints": goal_q})),
+        )
+        .await;
+        let tip_link = &created.body["robot"]["tip_link"];
+        let tip = fk.body["links"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| &l["name"] == tip_link)
+            .unwrap();
+        let goals = [
+            json!({"position": fk.body["position"]}),
+            json!({"pose": {"position": tip["origin"], "orientation": tip["rotation"]}}),
+        ];
+        for goal in goals {
+            let body = json!({"scene_id": id, "start": {"joints": start}, "goal": goal});
+            let r = call(&app, "POST", "/v1/plan", Some(&body)).await;
+            assert_eq!(r.status, 200, "{:?}", r.body);
+            assert_eq!(
+                r.body["status"], "found",
+                "{goal} from {start:?}: {:?}",
+                r.body
+            );
+            oracle
+                .verify_query(&r.body["path"], &json!({"joints": start}), &goal, 1e-6)
+                .unwrap();
+        }
+    }
+}

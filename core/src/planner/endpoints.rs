@@ -65,7 +65,17 @@ fn nearby_points(prep: &Prepared, p: &Point3, k: usize) -> Vec<usize> {
         .collect()
 }
 
-pub(super) fn resolve(prep: &Prepared, e: &Endpoint, k: usize) -> Result<Resolved, EndpointError> {
+/// Resolves endpoint `e` against the roadmap's `k` nearest points. `near`: the other
+/// end's joint vector when it has one; numerical IK (a point on an arm without the
+/// analytic family, or a pose) tries it as its first seed of its own, so a Cartesian goal
+/// gets the solution on the start's own branch when there is one (the one the straight
+/// motion or a short local plan reaches).
+pub(super) fn resolve(
+    prep: &Prepared,
+    e: &Endpoint,
+    k: usize,
+    near: Option<&Joints>,
+) -> Result<Resolved, EndpointError> {
     let checker = &prep.checker;
     let robot = checker.robot();
     match e {
@@ -138,10 +148,14 @@ pub(super) fn resolve(prep: &Prepared, e: &Endpoint, k: usize) -> Result<Resolve
             // the middle of the limits.
             let seeds = std::iter::once(()).flat_map(|()| {
                 let mid = robot.mid_limits();
-                nearby_points(prep, &p, 4)
+                near.copied()
                     .into_iter()
-                    .flat_map(|pt| prep.nodes_of_point(pt))
-                    .map(|n| Joints::from_slice(prep.roadmap.node_config(n)))
+                    .chain(
+                        nearby_points(prep, &p, 4)
+                            .into_iter()
+                            .flat_map(|pt| prep.nodes_of_point(pt))
+                            .map(|n| Joints::from_slice(prep.roadmap.node_config(n))),
+                    )
                     .chain(std::iter::once(Joints::from_slice(&mid)))
             });
             let mut solutions = Vec::new();
@@ -174,13 +188,14 @@ pub(super) fn resolve(prep: &Prepared, e: &Endpoint, k: usize) -> Result<Resolve
             tolerance,
         } => {
             let target = PoseTarget::new(*position, *orientation, *tolerance)?;
-            resolve_pose(prep, &target, k)
+            resolve_pose(prep, &target, k, near)
         }
     }
 }
 
 /// A pose endpoint: pose IK from every nearby node's configuration (each valid solution a
-/// candidate for that node), then from the middle of the limits and random restarts for
+/// candidate for that node), then from `near` (the other end's joints), the middle of the
+/// limits and random restarts for
 /// configurations of its own, until [`POSE_SOLUTIONS`] collision-free ones are found or
 /// [`POSE_RESTARTS`] restarts are spent.
 ///
@@ -190,7 +205,12 @@ pub(super) fn resolve(prep: &Prepared, e: &Endpoint, k: usize) -> Result<Resolve
 ///
 /// # Complexity
 /// `O((k x sheets + restarts) x pose IK)`; restarts stop at the wanted count.
-fn resolve_pose(prep: &Prepared, target: &PoseTarget, k: usize) -> Result<Resolved, EndpointError> {
+fn resolve_pose(
+    prep: &Prepared,
+    target: &PoseTarget,
+    k: usize,
+    near: Option<&Joints>,
+) -> Result<Resolved, EndpointError> {
     let checker = &prep.checker;
     let robot = checker.robot();
     let p = target.position;
@@ -216,7 +236,7 @@ fn resolve_pose(prep: &Prepared, target: &PoseTarget, k: usize) -> Result<Resolv
         }
     }
     let mut free = Vec::new();
-    let seeds = std::iter::once(robot.mid_limits());
+    let seeds = near.copied().into_iter().chain([robot.mid_limits()]);
     let solved = solve_pose_restarts(
         robot,
         target,

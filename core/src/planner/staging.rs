@@ -149,11 +149,16 @@ pub(super) fn first(
     };
 
     let t = Instant::now();
-    let s = match resolve(prep, start, options.neighbours) {
+    let given = |e: &Endpoint| match e {
+        Endpoint::Joints(q) if q.len() == prep.checker.robot().dof() => Some(Joints::from_slice(q)),
+        _ => None,
+    };
+    let (start_q, goal_q) = (given(start), given(goal));
+    let s = match resolve(prep, start, options.neighbours, goal_q.as_ref()) {
         Ok(s) => s,
         Err(e) => return done(PlanStatus::InvalidStart(e), timing, stats),
     };
-    let g = match resolve(prep, goal, options.neighbours) {
+    let g = match resolve(prep, goal, options.neighbours, start_q.as_ref()) {
         Ok(g) => g,
         Err(e) => return done(PlanStatus::InvalidGoal(e), timing, stats),
     };
