@@ -4,7 +4,7 @@
 //! A [`Robot`] is validated on construction ([`Robot::new`], [`Robot::from_urdf`]) and
 //! immutable afterwards, so every other module may assume finite parameters, `min <= max`
 //! limits and a sane size. Kinematics live in [`fk`] (forward) and [`ik`] (inverse); URDF
-//! and SRDF documents are read by [`urdf`]; the built-in robots are in [`preset`].
+//! and SRDF documents are read by [`urdf`]; the built-in robots are in [`preset`](mod@preset).
 //!
 //! # Collision geometry ([`body`])
 //! - A DH robot is a chain of capsules: segment `i` (for `i` in `0..dof`) joins the
@@ -373,7 +373,10 @@ impl Robot {
     /// Builds and validates a chain.
     ///
     /// `link_radius` holds one radius for every link, or `dof` radii (segment `i` gets
-    /// `link_radius[i]`).
+    /// `link_radius[i]`). Self-collision is checked between capsules with at least one
+    /// link between them, except pairs the links in between are too short to keep apart
+    /// (they touch in every configuration; reported as dropped); see
+    /// [`Robot::without_self_collision`] to turn it off.
     ///
     /// # Errors
     /// [`RobotError`] naming the field at fault: no joints, more than [`MAX_DOF`] joints,
