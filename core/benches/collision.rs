@@ -10,17 +10,20 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 
+/// One configuration drawn uniformly within the limits.
+fn uniform(robot: &Robot, rng: &mut ChaCha8Rng) -> Vec<Real> {
+    robot
+        .limits()
+        .iter()
+        .map(|&(lo, hi)| rng.random_range(lo..=hi))
+        .collect()
+}
+
 fn bench(c: &mut Criterion) {
     let robot = Robot::pi_5dof();
     let checker = CollisionChecker::new(robot.clone(), &[scene::paper_box()], 0.0).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let mut random = || -> Vec<Real> {
-        robot
-            .limits()
-            .iter()
-            .map(|&(lo, hi)| rng.random_range(lo..=hi))
-            .collect()
-    };
+    let mut random = || uniform(&robot, &mut rng);
     let qs: Vec<Vec<Real>> = (0..1024).map(|_| random()).collect();
     // Typical roadmap edges: valid ends 0.3 rad apart (max joint difference).
     let mut edges = Vec::new();
@@ -116,13 +119,7 @@ fn urdf_arms(c: &mut Criterion) {
         let robot = robot::preset(name).unwrap();
         let checker = CollisionChecker::new(robot.clone(), &workcell(7), 0.0).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let mut random = || -> Vec<Real> {
-            robot
-                .limits()
-                .iter()
-                .map(|&(lo, hi)| rng.random_range(lo..=hi))
-                .collect()
-        };
+        let mut random = || uniform(&robot, &mut rng);
         let qs: Vec<Vec<Real>> = (0..1024).map(|_| random()).collect();
         let mut edges = Vec::new();
         while edges.len() < 256 {

@@ -95,6 +95,10 @@ fn the_presets_are_the_real_arms_with_their_hands() {
     let key = |a: usize, b: usize| (a.min(b), a.max(b));
     assert!(!pairs.contains(&key(link("panda_link0"), link("panda_link1"))));
     assert!(pairs.contains(&key(link("panda_link0"), link("panda_hand"))));
+    // The broad phase's grouping: 690 sphere pairs behind 21 link-pair groups.
+    assert_eq!(panda.body().pairs().len(), 690);
+    assert_eq!(panda.body().groups().len(), pairs.len());
+    assert_eq!(pairs.len(), 21);
     let ur5 = preset("ur5").unwrap();
     assert_eq!(ur5.dof(), 6);
     assert_eq!(ur5.body().shapes().len(), 40);
@@ -252,25 +256,7 @@ fn panda_self_collision_motions_are_certified() {
         rotation: IDENTITY_ROTATION,
     };
     let c = CollisionChecker::new(panda.clone(), &[shelf], 0.0).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(9);
-    let (mut tested, mut colliding) = (0, 0);
-    while tested < 300 {
-        let a = random_config(&panda, &mut rng);
-        if !c.is_valid(&a) {
-            continue;
-        }
-        let mut b = a.clone();
-        for (v, &(lo, hi)) in b.iter_mut().zip(panda.limits()) {
-            *v = (*v + rng.random_range(-1.5..=1.5)).clamp(lo, hi);
-        }
-        if !c.is_valid(&b) {
-            continue;
-        }
-        tested += 1;
-        let brute = sampled_motion_valid(&c, &a, &b, 1e-4);
-        assert!(brute || !c.check_motion(&a, &b), "missed {a:?} -> {b:?}");
-        colliding += usize::from(!brute);
-    }
+    let colliding = motions_against_dense_sampling(&c, 9, 1.5, 300);
     assert!(colliding > 5, "only {colliding} colliding motions");
 }
 
@@ -341,25 +327,40 @@ fn dh_capsules_collide_with_each_other_and_motions_are_certified() {
         .collect();
     let ur5 = Robot::new(Convention::Standard, joints, &[0.04]).unwrap();
     assert!(!ur5.body().pairs().is_empty());
-    let c = CollisionChecker::new(ur5.clone(), &[], 0.0).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let c = CollisionChecker::new(ur5, &[], 0.0).unwrap();
+    let colliding = motions_against_dense_sampling(&c, 21, 2.0, 300);
+    assert!(colliding > 5, "only {colliding} self-colliding motions");
+}
+
+/// `count` motions between valid configurations (a uniform one, and it moved by up to
+/// `reach` rad per joint, clamped into the limits), seeded: asserts that the certified
+/// check passes none that dense sampling at 1e-4 rad finds colliding, and returns how
+/// many collided.
+fn motions_against_dense_sampling(
+    c: &CollisionChecker,
+    seed: u64,
+    reach: Real,
+    count: usize,
+) -> usize {
+    let robot = c.robot();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut tested, mut colliding) = (0, 0);
-    while tested < 300 {
-        let a = random_config(&ur5, &mut rng);
+    while tested < count {
+        let a = random_config(robot, &mut rng);
         if !c.is_valid(&a) {
             continue;
         }
         let mut b = a.clone();
-        for (v, &(lo, hi)) in b.iter_mut().zip(ur5.limits()) {
-            *v = (*v + rng.random_range(-2.0..=2.0)).clamp(lo, hi);
+        for (v, &(lo, hi)) in b.iter_mut().zip(robot.limits()) {
+            *v = (*v + rng.random_range(-reach..=reach)).clamp(lo, hi);
         }
         if !c.is_valid(&b) {
             continue;
         }
         tested += 1;
-        let brute = sampled_motion_valid(&c, &a, &b, 1e-4);
+        let brute = sampled_motion_valid(c, &a, &b, 1e-4);
         assert!(brute || !c.check_motion(&a, &b), "missed {a:?} -> {b:?}");
         colliding += usize::from(!brute);
     }
-    assert!(colliding > 5, "only {colliding} self-colliding motions");
+    colliding
 }
