@@ -120,8 +120,8 @@ paths:
         `status: ready` and `stats` when the roadmap is prepared already (in memory or in
         the store). A scene whose last build failed is built again (a failure does not
         poison its id); `GET /v1/scenes/{scene_id}` reports the failure until then. A scene
-        whose all-pairs tables alone (6 bytes per node pair, up to `samples * sheets`
-        nodes) would exceed the service's cache budget is refused with `422
+        whose all-pairs tables alone (6 bytes per node pair, up to `samples * sheets` nodes
+        plus the sampled layer, `ceil(samples / 4)`) would exceed the service's cache budget is refused with `422
         limit_exceeded` before any work.
       requestBody:
         required: true
@@ -276,24 +276,26 @@ paths:
                   value:
                     {
                       "status": "ready",
-                      "scene_id": "cc87ee0a16c4d27644689391660150a4",
+                      "scene_id": "f1169afa482acb89cf80825bf5d5e172",
                       "stats": {
-                        "candidate_edges": 32011,
-                        "components": 4,
+                        "candidate_edges": 35823,
+                        "components": 2,
                         "engine": "dijkstra",
-                        "kept_edges": 26409,
-                        "largest_component": 3992,
-                        "nodes": 3997,
+                        "joint_layer_edges": 3674,
+                        "kept_edges": 30083,
+                        "largest_component": 4495,
+                        "nodes": 4497,
                         "points": 2000,
+                        "sampled_nodes": 500,
                         "self_motion_edges": 1329,
-                        "table_bytes": 95856054,
+                        "table_bytes": 121338054,
                         "timing_ms": {
-                          "continuation": 124.5792,
-                          "delaunay": 20.3257,
-                          "edges": 155.4714,
-                          "sampling": 2.4337,
-                          "tables": 1300.7744,
-                          "total": 1603.587
+                          "continuation": 75.2148,
+                          "delaunay": 9.8228,
+                          "edges": 166.2787,
+                          "sampling": 2.0265,
+                          "tables": 1547.6089,
+                          "total": 1800.9527
                         }
                       },
                       "robot": {
@@ -389,24 +391,26 @@ paths:
                   value:
                     {
                       "status": "ready",
-                      "scene_id": "cc87ee0a16c4d27644689391660150a4",
+                      "scene_id": "f1169afa482acb89cf80825bf5d5e172",
                       "stats": {
-                        "candidate_edges": 32011,
-                        "components": 4,
+                        "candidate_edges": 35823,
+                        "components": 2,
                         "engine": "dijkstra",
-                        "kept_edges": 26409,
-                        "largest_component": 3992,
-                        "nodes": 3997,
+                        "joint_layer_edges": 3674,
+                        "kept_edges": 30083,
+                        "largest_component": 4495,
+                        "nodes": 4497,
                         "points": 2000,
+                        "sampled_nodes": 500,
                         "self_motion_edges": 1329,
-                        "table_bytes": 95856054,
+                        "table_bytes": 121338054,
                         "timing_ms": {
-                          "continuation": 124.5792,
-                          "delaunay": 20.3257,
-                          "edges": 155.4714,
-                          "sampling": 2.4337,
-                          "tables": 1300.7744,
-                          "total": 1603.587
+                          "continuation": 75.2148,
+                          "delaunay": 9.8228,
+                          "edges": 166.2787,
+                          "sampling": 2.0265,
+                          "tables": 1547.6089,
+                          "total": 1800.9527
                         }
                       },
                       "robot": {
@@ -674,15 +678,19 @@ paths:
                   x-file: api/examples/response-roadmap.json
                   value:
                     {
-                      "scene_id": "cc87ee0a16c4d27644689391660150a4",
+                      "scene_id": "f1169afa482acb89cf80825bf5d5e172",
                       "edges": [
                         [
                           0,
                           1
                         ],
                         [
-                          4,
-                          5
+                          1,
+                          2
+                        ],
+                        [
+                          5,
+                          6
                         ]
                       ],
                       "nodes": [
@@ -707,6 +715,17 @@ paths:
                           ],
                           "point": 0,
                           "sheet": 1
+                        },
+                        {
+                          "joints": [
+                            -0.6127,
+                            0.2525,
+                            0.6067,
+                            -3.3343,
+                            -1.3591
+                          ],
+                          "point": 0,
+                          "sheet": 2
                         },
                         {
                           "joints": [
@@ -771,8 +790,8 @@ paths:
                         ]
                       ],
                       "totals": {
-                        "edges": 26409,
-                        "nodes": 3997,
+                        "edges": 30083,
+                        "nodes": 4497,
                         "points": 2000
                       },
                       "truncated": true
@@ -1330,7 +1349,7 @@ paths:
                   x-file: api/examples/response-batch.json
                   value:
                     {
-                      "scene_id": "a41338e832ef01744b80fa2bc92fb98c",
+                      "scene_id": "f1169afa482acb89cf80825bf5d5e172",
                       "cache": "hit",
                       "results": [
                         {
@@ -1470,15 +1489,15 @@ paths:
                             "max_joint_step": 0.4395
                           },
                           "timing_us": {
-                            "connect": 24,
+                            "connect": 64,
                             "local": 0,
-                            "optimize": 92,
-                            "other": 13,
+                            "optimize": 90,
+                            "other": 8,
                             "refine": 0,
-                            "shortcut": 228,
-                            "table": 44,
-                            "total": 442,
-                            "verify": 41
+                            "shortcut": 239,
+                            "table": 33,
+                            "total": 483,
+                            "verify": 49
                           }
                         },
                         {
@@ -1559,9 +1578,9 @@ paths:
                               {
                                 "joints": [
                                   1.575,
-                                  1.5069,
-                                  -1.3462,
-                                  -3.0221,
+                                  1.5621,
+                                  -1.4165,
+                                  -2.9579,
                                   0.0
                                 ],
                                 "position": [
@@ -1573,9 +1592,9 @@ paths:
                               {
                                 "joints": [
                                   1.5734,
-                                  1.4316,
-                                  -1.5794,
-                                  -2.6762,
+                                  1.5263,
+                                  -1.7134,
+                                  -2.5385,
                                   0.0
                                 ],
                                 "position": [
@@ -1587,9 +1606,9 @@ paths:
                               {
                                 "joints": [
                                   1.572,
-                                  1.244,
-                                  -1.6849,
-                                  -2.3455,
+                                  1.3466,
+                                  -1.8757,
+                                  -2.11,
                                   0.0
                                 ],
                                 "position": [
@@ -1601,9 +1620,9 @@ paths:
                               {
                                 "joints": [
                                   1.5708,
-                                  0.9659,
-                                  -1.6624,
-                                  -2.0524,
+                                  1.0329,
+                                  -1.8879,
+                                  -1.6975,
                                   0.0
                                 ],
                                 "position": [
@@ -1613,20 +1632,20 @@ paths:
                                 ]
                               }
                             ],
-                            "cartesian_length": 24.7968,
-                            "joint_length": 2.9976,
-                            "max_joint_step": 0.3923
+                            "cartesian_length": 24.821,
+                            "joint_length": 3.4021,
+                            "max_joint_step": 0.4626
                           },
                           "timing_us": {
-                            "connect": 70,
+                            "connect": 185,
                             "local": 0,
-                            "optimize": 75,
-                            "other": 24,
+                            "optimize": 80,
+                            "other": 8,
                             "refine": 0,
-                            "shortcut": 215,
-                            "table": 26,
-                            "total": 450,
-                            "verify": 40
+                            "shortcut": 244,
+                            "table": 41,
+                            "total": 612,
+                            "verify": 54
                           }
                         },
                         {
@@ -2578,13 +2597,15 @@ components:
     SceneStats:
       description: Statistics of a prepared roadmap.
       type: object
-      required: [points, nodes, candidate_edges, kept_edges, self_motion_edges, components, largest_component, table_bytes, engine, timing_ms]
+      required: [points, nodes, candidate_edges, kept_edges, self_motion_edges, sampled_nodes, joint_layer_edges, components, largest_component, table_bytes, engine, timing_ms]
       properties:
         points: {type: integer, minimum: 0, description: 'Collision-free samples (end-effector points).'}
-        nodes: {type: integer, minimum: 0, description: 'Graph nodes, (point, sheet) pairs.'}
-        candidate_edges: {type: integer, minimum: 0, description: 'Delaunay candidate edges.'}
+        nodes: {type: integer, minimum: 0, description: 'Graph nodes: (point, sheet) pairs and the sampled layer.'}
+        candidate_edges: {type: integer, minimum: 0, description: 'Candidate edges: Delaunay edges per sheet, self-motion pairs, and the sampled layer''s joint-space neighbours.'}
         kept_edges: {type: integer, minimum: 0, description: 'Candidate edges whose motion is valid.'}
         self_motion_edges: {type: integer, minimum: 0, description: 'Edges joining two configurations of one point.'}
+        sampled_nodes: {type: integer, minimum: 0, description: 'Nodes of the sampled layer (joint-space coverage): points'' own sampled configurations that no sheet took, one point in four; their `sheet` is `sheets`.'}
+        joint_layer_edges: {type: integer, minimum: 0, description: 'Kept edges between a sampled-layer node and its 10 nearest nodes in joint space.'}
         components: {type: integer, minimum: 0, description: 'Connected components.'}
         largest_component: {type: integer, minimum: 0, description: 'Nodes in the largest component.'}
         table_bytes: {type: integer, minimum: 0, description: 'Bytes of the all-pairs tables.'}
@@ -2630,7 +2651,7 @@ components:
       required: [point, sheet, joints]
       properties:
         point: {type: integer, minimum: 0, maximum: 4294967295, description: 'Index into `points`.'}
-        sheet: {type: integer, minimum: 0, maximum: 4294967295, description: 'Sheet index.'}
+        sheet: {type: integer, minimum: 0, maximum: 4294967295, description: 'Sheet index (`0..sheets`), or `sheets` for a node of the sampled layer.'}
         joints: {$ref: '#/components/schemas/JointVector'}
     RoadmapTotals:
       description: Sizes of the whole roadmap.

@@ -499,7 +499,7 @@ pub enum BuildState {
 pub struct SceneStats {
     /// Collision-free Monte-Carlo samples (end-effector points).
     pub points: usize,
-    /// Graph nodes: (point, sheet) pairs that carry a configuration.
+    /// Graph nodes: (point, sheet) pairs that carry a configuration, and the sampled layer.
     pub nodes: usize,
     /// Candidate edges from the Delaunay tetrahedralisation.
     pub candidate_edges: usize,
@@ -507,6 +507,11 @@ pub struct SceneStats {
     pub kept_edges: usize,
     /// Self-motion edges joining two configurations of one point.
     pub self_motion_edges: usize,
+    /// Nodes of the sampled layer: points' own sampled configurations that no sheet took
+    /// (joint-space coverage beside the IK sheets; their `sheet` is `sheets`).
+    pub sampled_nodes: usize,
+    /// Kept edges between a sampled-layer node and its joint-space nearest neighbours.
+    pub joint_layer_edges: usize,
     /// Connected components of the graph.
     pub components: usize,
     /// Nodes in the largest component.
@@ -564,7 +569,8 @@ pub struct RoadmapExport {
 pub struct RoadmapNode {
     /// Index into `points`.
     pub point: u32,
-    /// Sheet index (`0..sheets`).
+    /// Sheet index (`0..sheets`), or `sheets` for a node of the sampled layer (the point's
+    /// own sampled configuration).
     pub sheet: u32,
     /// The node's configuration (radians).
     pub joints: Vec<f64>,

@@ -7,7 +7,8 @@
 use crate::math::Real;
 
 /// Valid Monte-Carlo samples (end-effector points) per roadmap. 2,000 points on two
-/// sheets give about 4,000 nodes, whose all-pairs tables take about 96 MB.
+/// sheets plus the sampled layer give about 4,500 nodes, whose all-pairs tables take about
+/// 121 MB.
 pub const SAMPLES: usize = 2_000;
 /// Seed of the Monte-Carlo sampler.
 pub const SEED: u64 = 1;
@@ -21,6 +22,18 @@ pub const PHI_GRID: usize = 32;
 pub const MAX_EDGE_STEP: Real = 1.0;
 /// Largest per-joint difference (radians) of a self-motion edge (one point, two sheets).
 pub const MAX_SELF_MOTION_STEP: Real = std::f64::consts::PI;
+/// One point in this many gives its own sampled configuration as a node of the sampled
+/// layer (joint-space coverage beside the IK sheets). Measured on the paper scene and the
+/// Panda workcell (`coverage` tool, docs/design.md): every point (1) answers 100% / 97%
+/// of random pairs from the tables but makes the paper's tables 216 MB and its build
+/// 2.7 s; every fourth point answers 99% / 97% with 4,500 nodes (121 MB, 1.5 s).
+pub const SAMPLED_LAYER_EVERY: usize = 4;
+/// Joint-space nearest neighbours (any layer) each sampled-layer node is offered as
+/// roadmap edges: more connects the joint-space layer better, at one certified motion
+/// check each.
+pub const JOINT_LAYER_NEIGHBOURS: usize = 10;
+/// Largest per-joint difference (radians) of a kept joint-layer edge.
+pub const MAX_JOINT_LAYER_STEP: Real = std::f64::consts::PI;
 /// Candidate draws allowed per requested sample before sampling gives up.
 pub const ATTEMPTS_PER_SAMPLE: usize = 200;
 /// Neighbours per point used instead of Delaunay edges when the point cloud is flat.
@@ -50,15 +63,14 @@ pub const MIN_STEP: Real = 0.01;
 pub const GOAL_WEIGHT: Real = 0.1;
 /// Default seed of the shortcutting and local planner RNG.
 pub const PLAN_SEED: u64 = 1;
-/// Default roadmap points tried around each endpoint: more finds connections past
-/// obstacles more often, at `O(k^2)` table look-ups and up to `k` IK solves per end.
+/// Default roadmap points tried around each endpoint (their nodes on every layer), and
+/// nodes nearest in joint space: more finds connections past obstacles more often, at
+/// `O(k^2)` table look-ups, up to `k` IK solves and a few certified motion checks per
+/// candidate node.
 pub const NEIGHBOURS: usize = 8;
 /// Default iteration budget of the local planner (RRT-Connect): more solves harder
 /// queries the roadmap misses, at up to that many certified motion checks.
 pub const LOCAL_ITERATIONS: usize = 4_000;
-/// Node pairs whose connections are certified before the roadmap stage gives up: more
-/// finds a connectable pair more often, at two motion checks per pair at worst.
-pub const MAX_PAIRS: usize = 48;
 /// Largest per-joint difference (radians) of a connection motion between an endpoint and
 /// a roadmap node: larger accepts longer (riskier, costlier to certify) connections.
 pub const MAX_CONNECTION_STEP: Real = std::f64::consts::PI;
@@ -66,6 +78,10 @@ pub const MAX_CONNECTION_STEP: Real = std::f64::consts::PI;
 /// configurations of its own (fallbacks, and telling "unreachable" from "in collision"):
 /// more finds narrow collision-free postures, at four IK solves per angle.
 pub const ENDPOINT_PHI_GRID: usize = 64;
+/// Solutions of a Cartesian endpoint (those nearest the other end's joints) whose
+/// joint-space neighbours in the roadmap become connection candidates: more connects
+/// more goals through the roadmap, at `NEIGHBOURS` candidates each.
+pub const FREE_SOLUTION_SEEDS: usize = 3;
 /// Default position tolerance of a pose goal (robot units: 1 mm for a robot in metres).
 pub const POSE_TOLERANCE_POSITION: Real = 1e-3;
 /// Default orientation tolerance of a pose goal (radians).
@@ -103,6 +119,10 @@ pub const STRAIGHT_ENOUGH: Real = 1.01;
 /// Largest per-joint change (radians) of one local-planner extension: larger explores
 /// faster but each extension's motion check fails more often near obstacles.
 pub const RRT_EXTEND_STEP: Real = 0.5;
+/// Share of the local planner's samples that are the other tree's root instead of a
+/// uniform draw (goal bias): more heads straight for the goal in open space, fewer
+/// explores around obstacles.
+pub const RRT_GOAL_BIAS: f64 = 0.05;
 /// Distance (robot units) within which a Cartesian endpoint is taken as the other
 /// endpoint's own end-effector point, so the query is a null motion (zero-length path).
 pub const NULL_MOTION_TOLERANCE: Real = 1e-9;

@@ -57,6 +57,7 @@ mod tests {
     #[test]
     fn the_estimate_is_six_bytes_per_node_pair() {
         let p = armplan_core::roadmap::RoadmapParams::default();
-        assert_eq!(estimated_table_bytes(&p), 6 * 4000 * 4000);
+        // 2,000 points on 2 sheets plus the sampled layer (one point in four).
+        assert_eq!(estimated_table_bytes(&p), 6 * 4500 * 4500);
     }
 }

@@ -8,9 +8,9 @@ use core::math::Short;
 use crate::error::Error;
 
 /// Bytes the all-pairs tables of a scene may take at most: 6 bytes per node pair (f32
-/// distance + u16 next hop), `samples * sheets` nodes at most.
+/// distance + u16 next hop), [`core::roadmap::max_nodes`] nodes at most.
 pub fn estimated_table_bytes(params: &core::roadmap::RoadmapParams) -> u64 {
-    let nodes = (params.samples as u64).saturating_mul(params.sheets as u64);
+    let nodes = core::roadmap::max_nodes(params.samples as u64, params.sheets as u64);
     nodes.saturating_mul(nodes).saturating_mul(6)
 }
 

@@ -12,6 +12,8 @@ pub fn stats(s: &core::roadmap::BuildStats) -> wire::SceneStats {
         candidate_edges: s.candidate_edges,
         kept_edges: s.kept_edges,
         self_motion_edges: s.self_motion_edges,
+        sampled_nodes: s.sampled_nodes,
+        joint_layer_edges: s.joint_layer_edges,
         components: s.components,
         largest_component: s.largest_component,
         table_bytes: s.table_bytes as u64,

@@ -7,8 +7,8 @@
 //!
 //! Where it runs depends on what it may cost:
 //! - **Inline, on the runtime**: the first part of a table-path query (`optimize: false`,
-//!   both endpoints joint vectors): endpoint checks, the table look-up, at most
-//!   `MAX_PAIRS` certified connection checks and the direct motion. That is tens of
+//!   both endpoints joint vectors): endpoint checks, the table look-up, at most one
+//!   certified connection per candidate node and the direct motion. That is tens of
 //!   microseconds, and bounded; [`INLINE_BUDGET`] bounds it in time as well (past it, the
 //!   query starts again on the pool). A hand-off to a blocking thread and back would cost
 //!   more than the query, in latency (two thread wake-ups) and in CPU.

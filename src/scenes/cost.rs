@@ -3,8 +3,8 @@
 //! The estimate is a model of the build's stages in the scene's sizes, fitted to builds
 //! measured on the reference machine (2 cores, release build; the figures are in
 //! `docs/reliability.md`, "Build budget"):
-//! - **tables**: all-pairs shortest paths over `n = samples * sheets` nodes (the upper
-//!   bound on nodes): `TABLES_MS_AT_REF * (n / REF_NODES)^2.46`. The exponent fits the
+//! - **tables**: all-pairs shortest paths over `n` nodes, the upper bound
+//!   [`armplan_core::roadmap::max_nodes`] (`samples * sheets` plus the sampled layer): `TABLES_MS_AT_REF * (n / REF_NODES)^2.46`. The exponent fits the
 //!   measured 2.6 s at the paper's 4,000 nodes and 136 s at 20,000 (Dijkstra from every
 //!   node is `n * e log n` with `e ~ 3.5 n` edges, plus `n^2` table writes that leave the
 //!   cache);
@@ -28,8 +28,9 @@ const REF_NODES: f64 = 4_000.0;
 const TABLES_MS_AT_REF: f64 = 2_600.0;
 /// Growth exponent of the table time in the node count.
 const TABLES_EXPONENT: f64 = 2.46;
-/// Candidate edges per node (Delaunay neighbours on the same sheet, and self-motion).
-const EDGES_PER_NODE: f64 = 3.5;
+/// Candidate edges per node (Delaunay neighbours on the same sheet, self-motion, and the
+/// sampled layer's joint-space neighbours: 10 per layer node, one node in nine).
+const EDGES_PER_NODE: f64 = 4.6;
 /// One certified edge check next to a single primitive obstacle (ms).
 const EDGE_MS: f64 = 0.01;
 /// Obstacle primitives that double an edge check's cost.
@@ -82,8 +83,8 @@ pub fn estimate_ms(scene: &wire::Scene) -> f64 {
 /// The estimated cost of building `scene` by stage (see [`estimate_ms`]).
 pub fn estimate(scene: &wire::Scene) -> Estimate {
     let samples = scene.roadmap.samples.unwrap_or(0) as f64;
-    let sheets = scene.roadmap.sheets.unwrap_or(1).max(1) as f64;
-    let nodes = samples * sheets;
+    let sheets = scene.roadmap.sheets.unwrap_or(1).max(1);
+    let nodes = armplan_core::roadmap::max_nodes(samples as u64, sheets as u64) as f64;
     let primitives: f64 = scene
         .obstacles
         .iter()

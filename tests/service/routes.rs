@@ -268,11 +268,27 @@ async fn request_ids_are_echoed_or_made() {
 /// either way the answer is the core's `plan` for the same query.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn table_path_queries_answer_as_the_core_does_inline_or_on_the_pool() {
+    let (app, _state) = service(config(None));
+    let mut methods = std::collections::BTreeSet::new();
+    // The small roadmap answers nearly every random pair itself; a roadmap of 6 points
+    // sends most of them to the local planner.
+    for samples in [SMALL, 6] {
+        table_path_queries_on(&app, paper(samples), &mut methods).await;
+    }
+    assert!(
+        methods.contains("roadmap") && methods.contains("local"),
+        "{methods:?}"
+    );
+}
+
+async fn table_path_queries_on(
+    app: &axum::Router,
+    scene: serde_json::Value,
+    methods: &mut std::collections::BTreeSet<String>,
+) {
     use armplan_core::planner::{Endpoint, PlanOptions, Prepared};
     use armplan_core::termination::Termination;
-    let (app, _state) = service(config(None));
-    let scene = paper(SMALL);
-    let created = call(&app, "POST", "/v1/scenes", Some(&scene)).await;
+    let created = call(app, "POST", "/v1/scenes", Some(&scene)).await;
     let id = created.body["scene_id"].as_str().unwrap().to_owned();
     let wire: armplan_api::Scene = serde_json::from_value(scene.clone()).unwrap();
     let input =
@@ -301,7 +317,6 @@ async fn table_path_queries_answer_as_the_core_does_inline_or_on_the_pool() {
         optimize: false,
         ..PlanOptions::default()
     };
-    let mut methods = std::collections::BTreeSet::new();
     for _ in 0..40 {
         // The values the server reads back from the JSON text (serde_json's default float
         // parsing is not always the exact inverse of its printing).
@@ -311,7 +326,7 @@ async fn table_path_queries_answer_as_the_core_does_inline_or_on_the_pool() {
         let (a, b) = (reread(random()), reread(random()));
         let body = json!({"scene_id": id, "start": {"joints": a}, "goal": {"joints": b},
                           "options": {"optimize": false, "wait_ms": 30000}});
-        let got = call(&app, "POST", "/v1/plan", Some(&body)).await;
+        let got = call(app, "POST", "/v1/plan", Some(&body)).await;
         assert_eq!(got.status, 200, "{:?}", got.body);
         let want = prep.plan(
             &Endpoint::Joints(a),
@@ -343,10 +358,6 @@ async fn table_path_queries_answer_as_the_core_does_inline_or_on_the_pool() {
         }
         methods.insert(method);
     }
-    assert!(
-        methods.contains("roadmap") && methods.contains("local"),
-        "{methods:?}"
-    );
 }
 
 /// Issue 13.11: every microsecond of `timing_us.total` belongs to a named stage (the local

@@ -5,11 +5,14 @@
 use super::Prepared;
 use super::endpoints::{Candidate, Resolved};
 use super::outcome::PlanStats;
-use crate::defaults::{MAX_CONNECTION_STEP, MAX_PAIRS};
+use crate::defaults::MAX_CONNECTION_STEP;
 use crate::math::Point3;
 use crate::robot::ik::Constraints;
 use crate::robot::{Joints, max_joint_step};
 use crate::termination::Termination;
+
+/// Pairs sorted before the first is tried (see [`roadmap_path`]).
+const FIRST_PAIRS: usize = 32;
 
 /// The best start/goal node pair by table look-up whose connections are certified, and
 /// the waypoints of the path through the roadmap.
@@ -32,19 +35,27 @@ pub(super) fn roadmap_path(
             }
         }
     }
-    // Only the best MAX_PAIRS are ever tried: select them, then sort those. The order is
-    // total (ties broken by the candidate indices), so this is the full sort's prefix.
+    // Every pair is tried, best estimate first (a total order: ties broken by the
+    // candidate indices). The work is bounded by the candidates, not the pairs: each
+    // candidate's connection is certified at most once, and a pair whose candidate failed
+    // is skipped at the cost of a comparison. Most queries connect within the first few
+    // pairs, so only the best FIRST_PAIRS are sorted up front (selected, then sorted);
+    // the rest are sorted when reached, which gives the full sort's order.
     let order = |x: &(f32, u32, u32), y: &(f32, u32, u32)| {
         x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
     };
-    if pairs.len() > MAX_PAIRS {
-        pairs.select_nth_unstable_by(MAX_PAIRS - 1, order);
-        pairs.truncate(MAX_PAIRS);
+    let head = pairs.len().min(FIRST_PAIRS);
+    if pairs.len() > head {
+        pairs.select_nth_unstable_by(head, order);
     }
-    pairs.sort_unstable_by(order);
+    pairs[..head].sort_unstable_by(order);
     let mut s_ok: Vec<Option<Option<Option<Joints>>>> = vec![None; s.candidates.len()];
     let mut g_ok: Vec<Option<Option<Option<Joints>>>> = vec![None; g.candidates.len()];
-    for &(_, i, j) in &pairs {
+    for k in 0..pairs.len() {
+        if k == head {
+            pairs[head..].sort_unstable_by(order);
+        }
+        let (_, i, j) = pairs[k];
         if term.should_stop() {
             stats.timed_out = true;
             return None;

@@ -5,7 +5,9 @@
 
 use super::outcome::EndpointError;
 use super::{Endpoint, Prepared};
-use crate::defaults::{ENDPOINT_PHI_GRID, NULL_MOTION_TOLERANCE, POSE_RESTARTS, POSE_SOLUTIONS};
+use crate::defaults::{
+    ENDPOINT_PHI_GRID, FREE_SOLUTION_SEEDS, NULL_MOTION_TOLERANCE, POSE_RESTARTS, POSE_SOLUTIONS,
+};
 use crate::geometry::MAX_COORDINATE;
 use crate::math::{Point3, wrap_angle};
 use crate::robot::ik::{Constraints, IkError, PoseTarget, solve_pose, solve_pose_restarts};
@@ -16,8 +18,31 @@ use crate::robot::{Joints, joint_distance};
 pub(super) struct Candidate {
     pub config: Joints,
     pub node: u32,
-    /// Lower bound of the connection's trace length: the chord.
+    /// Estimate of the connection's trace length: see [`candidate`].
     pub estimate: f32,
+}
+
+/// The candidate connecting `config` (end-effector point `p`) to `node`. Its estimate is
+/// the bound `sum_j |dq_j| R_j` on the end-effector's travel (`R_j` the largest reach of
+/// joint `j`, [`Prepared::reach`]), at least the chord: an upper bound on the
+/// connection's trace, which ranks the pairs by how long (and how likely to fail) their
+/// connections are. The chord alone, a lower bound, ranked nodes near in the workspace but
+/// far in joint space first, and those seldom connect (measured on the paper scene: 11
+/// motion checks per table-path query with the chord).
+fn candidate(prep: &Prepared, config: Joints, p: Point3, node: u32) -> Candidate {
+    let nq = prep.roadmap.node_config(node as usize);
+    let chord = (Point3::from(prep.roadmap.node_position(node as usize)) - p).norm();
+    let travel: crate::math::Real = config
+        .iter()
+        .zip(nq)
+        .zip(&prep.reach)
+        .map(|((a, b), r)| (a - b).abs() * r)
+        .sum();
+    Candidate {
+        config,
+        node,
+        estimate: travel.max(chord) as f32,
+    }
 }
 
 /// A resolved endpoint.
@@ -65,6 +90,48 @@ fn nearby_points(prep: &Prepared, p: &Point3, k: usize) -> Vec<usize> {
         .collect()
 }
 
+/// Adds the `k` roadmap nodes nearest to `q` in joint space as candidates of `q` (those
+/// not already among `candidates` for `q`): the nodes a straight motion most likely
+/// reaches, whichever point they sit on.
+///
+/// # Complexity
+/// One k-d tree query, `O(k x candidates)` comparisons.
+fn add_joint_neighbours(
+    prep: &Prepared,
+    q: &Joints,
+    p: Point3,
+    k: usize,
+    candidates: &mut Vec<Candidate>,
+) {
+    for n in prep.configs.nearest(q, k) {
+        if candidates.iter().any(|c| c.node == n && c.config == *q) {
+            continue;
+        }
+        candidates.push(candidate(prep, *q, p, n));
+    }
+}
+
+/// Adds the joint-space neighbours ([`add_joint_neighbours`]) of a Cartesian endpoint's
+/// own solutions as candidates: the [`FREE_SOLUTION_SEEDS`] solutions nearest to `near`
+/// (the other end's joints; without it, the first ones found), so a goal the start's own
+/// branch reaches connects to the roadmap from that solution.
+fn add_free_neighbours(
+    prep: &Prepared,
+    free: &[Joints],
+    near: Option<&Joints>,
+    p: Point3,
+    k: usize,
+    candidates: &mut Vec<Candidate>,
+) {
+    let mut order: Vec<&Joints> = free.iter().collect();
+    if let Some(t) = near {
+        order.sort_by(|a, b| joint_distance(a, t).total_cmp(&joint_distance(b, t)));
+    }
+    for q in order.into_iter().take(FREE_SOLUTION_SEEDS) {
+        add_joint_neighbours(prep, q, p, k, candidates);
+    }
+}
+
 /// Resolves endpoint `e` against the roadmap's `k` nearest points. `near`: the other
 /// end's joint vector when it has one; numerical IK (a point on an arm without the
 /// analytic family, or a pose) tries it as its first seed of its own, so a Cartesian goal
@@ -88,15 +155,11 @@ pub(super) fn resolve(
             let p = robot.end_effector(&q);
             let mut candidates = Vec::new();
             for point in nearby_points(prep, &p, k) {
-                let pos = Point3::from(prep.roadmap.points()[point]);
                 for n in prep.nodes_of_point(point) {
-                    candidates.push(Candidate {
-                        config: q,
-                        node: n as u32,
-                        estimate: (pos - p).norm() as f32,
-                    });
+                    candidates.push(candidate(prep, q, p, n as u32));
                 }
             }
+            add_joint_neighbours(prep, &q, p, k, &mut candidates);
             Ok(Resolved {
                 fixed: Some(q),
                 candidates,
@@ -129,16 +192,11 @@ pub(super) fn resolve(
             // Continue IK from every nearby node: the candidate configuration is the one
             // closest to the node's, so the connection motion is short.
             for pt in nearby_points(prep, &p, k) {
-                let pos = Point3::from(prep.roadmap.points()[pt]);
                 for n in prep.nodes_of_point(pt) {
                     let nq = prep.roadmap.node_config(n);
                     let q = prep.solver.solve_near(p, &c, nq).ok();
                     if let Some(q) = q.filter(|q| checker.is_valid(q)) {
-                        candidates.push(Candidate {
-                            config: q,
-                            node: n as u32,
-                            estimate: (pos - p).norm() as f32,
-                        });
+                        candidates.push(candidate(prep, q, p, n as u32));
                     }
                 }
             }
@@ -176,6 +234,7 @@ pub(super) fn resolve(
                     EndpointError::Unreachable(last_error)
                 });
             }
+            add_free_neighbours(prep, &free, near, p, k, &mut candidates);
             Ok(Resolved {
                 fixed: None,
                 candidates,
@@ -218,17 +277,12 @@ fn resolve_pose(
     let mut reachable = false;
     let mut last = IkError::Unreachable;
     for pt in nearby_points(prep, &p, k) {
-        let pos = Point3::from(prep.roadmap.points()[pt]);
         for n in prep.nodes_of_point(pt) {
             match solve_pose(robot, target, prep.roadmap.node_config(n)) {
                 Ok(q) => {
                     reachable = true;
                     if checker.is_valid(&q) {
-                        candidates.push(Candidate {
-                            config: q,
-                            node: n as u32,
-                            estimate: (pos - p).norm() as f32,
-                        });
+                        candidates.push(candidate(prep, q, p, n as u32));
                     }
                 }
                 Err(e) => last = e,
@@ -258,6 +312,7 @@ fn resolve_pose(
             EndpointError::PoseUnreachable(last)
         });
     }
+    add_free_neighbours(prep, &free, near, p, k, &mut candidates);
     Ok(Resolved {
         fixed: None,
         candidates,

@@ -25,7 +25,7 @@ use crate::math::Real;
 use crate::roadmap::{self, BuildError, Roadmap};
 use crate::robot::ik::{Elbow, PoseTolerance, Shoulder, Solver};
 use crate::scene::Scene;
-use crate::spatial::PointIndex;
+use crate::spatial::{ConfigIndex, PointIndex};
 use crate::termination::Termination;
 
 /// A start or goal.
@@ -133,10 +133,14 @@ pub struct Prepared {
     checker: Arc<CollisionChecker>,
     roadmap: Roadmap,
     index: PointIndex,
+    /// Joint-space index over the node configurations.
+    configs: ConfigIndex,
     /// Nodes of point `p`: `first_node[p]..first_node[p + 1]` (nodes are point-major).
     first_node: Vec<u32>,
     /// The robot's IK (analytic where the arm has one).
     solver: Solver,
+    /// Per joint, its largest reach over the robot's shapes ([`crate::robot::Robot::reach`]).
+    reach: Vec<Real>,
 }
 
 impl std::fmt::Debug for Prepared {
@@ -197,14 +201,25 @@ impl Prepared {
             }
         }
         let index = PointIndex::new(&with_nodes, ids);
+        let configs = ConfigIndex::new(roadmap.node_configs(), roadmap.dof());
         let solver = Solver::new(scene.robot());
+        let robot = scene.robot();
+        let reach = (0..robot.dof())
+            .map(|j| {
+                (0..robot.body().shapes().len())
+                    .map(|s| robot.reach(j, s))
+                    .fold(0.0, Real::max)
+            })
+            .collect();
         Ok(Self {
             scene,
             checker,
             roadmap,
             index,
+            configs,
             first_node,
             solver,
+            reach,
         })
     }
 
@@ -223,9 +238,12 @@ impl Prepared {
         &self.checker
     }
 
-    /// Heap bytes held (roadmap, tables, index).
+    /// Heap bytes held (roadmap, tables, indices).
     pub fn bytes(&self) -> usize {
-        self.roadmap.bytes() + self.first_node.len() * 4 + self.roadmap.points().len() * 40
+        self.roadmap.bytes()
+            + self.first_node.len() * 4
+            + self.roadmap.points().len() * 40
+            + self.configs.len() * (crate::math::MAX_DOF + 1) * 8
     }
 
     /// Plans from `start` to `goal`; see the [module documentation](self).

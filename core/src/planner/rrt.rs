@@ -1,5 +1,7 @@
 //! The bounded local planner: RRT-Connect (Kuffner and LaValle, 2000) in joint space with
-//! the certified motion check, seeded. It covers queries the roadmap cannot connect.
+//! the certified motion check, seeded, with goal bias (a share of the samples is the
+//! other tree's root) and nearest neighbours from a k-d tree. It covers queries the
+//! roadmap cannot connect; its time is `timing_us.local`.
 
 use super::Prepared;
 use crate::math::Real;
@@ -7,7 +9,8 @@ use crate::robot::{Joints, joint_distance, max_joint_step};
 use crate::termination::Termination;
 use rand::{RngExt, SeedableRng};
 
-use crate::defaults::RRT_EXTEND_STEP as EXTEND_STEP;
+use crate::defaults::{RRT_EXTEND_STEP as EXTEND_STEP, RRT_GOAL_BIAS as GOAL_BIAS};
+use crate::spatial::ConfigIndex;
 
 pub(super) struct RrtResult {
     pub path: Option<Vec<Joints>>,
@@ -18,19 +21,44 @@ pub(super) struct RrtResult {
 struct Tree {
     nodes: Vec<Joints>,
     parent: Vec<u32>,
+    /// k-d tree over `nodes[..indexed]`; the rest (at most [`UNINDEXED`]) are scanned.
+    index: ConfigIndex,
+    indexed: usize,
 }
+
+/// Nodes added since the last k-d tree rebuild before the next one: the tree is rebuilt
+/// (`O(n log n)`) every this many additions, so a nearest query costs one k-d tree query
+/// plus at most this many distances (a static-to-dynamic transformation; a linear scan of
+/// every node made RRT quadratic in its iterations).
+const UNINDEXED: usize = 128;
 
 impl Tree {
     fn new(root: Joints) -> Self {
         Self {
             nodes: vec![root],
             parent: vec![u32::MAX],
+            index: ConfigIndex::new(&[], root.len().max(1)),
+            indexed: 0,
         }
     }
 
+    fn push(&mut self, q: Joints, parent: u32) {
+        self.nodes.push(q);
+        self.parent.push(parent);
+        if self.nodes.len() - self.indexed > UNINDEXED {
+            let flat: Vec<Real> = self.nodes.iter().flat_map(|n| n.iter().copied()).collect();
+            self.index = ConfigIndex::new(&flat, q.len());
+            self.indexed = self.nodes.len();
+        }
+    }
+
+    /// The node nearest to `q` (joint distance; ties to the lower index).
     fn nearest(&self, q: &Joints) -> usize {
-        let mut best = (Real::INFINITY, 0);
-        for (i, n) in self.nodes.iter().enumerate() {
+        let mut best = match self.index.nearest_one(q) {
+            Some((i, d2)) => (d2.sqrt(), i as usize),
+            None => (Real::INFINITY, 0),
+        };
+        for (i, n) in self.nodes.iter().enumerate().skip(self.indexed) {
             let d = joint_distance(n, q);
             if d < best.0 {
                 best = (d, i);
@@ -89,8 +117,7 @@ pub(super) fn connect(
         if !checker.is_valid(&q) || !checker.check_motion(&from, &q) {
             return Extend::Trapped;
         }
-        tree.nodes.push(q);
-        tree.parent.push(near as u32);
+        tree.push(q, near as u32);
         let i = tree.nodes.len() - 1;
         if reached {
             Extend::Reached(i)
@@ -107,14 +134,19 @@ pub(super) fn connect(
                 motion_checks: checks,
             };
         }
-        for (v, &(lo, hi)) in q_rand.iter_mut().zip(robot.limits()) {
-            *v = if hi > lo {
-                rng.random_range(lo..=hi)
-            } else {
-                lo
-            };
-        }
         let (first, second) = if it % 2 == 0 { (0, 1) } else { (1, 0) };
+        if rng.random_bool(GOAL_BIAS) {
+            // Goal bias: grow towards the other tree's root.
+            q_rand = trees[second].nodes[0];
+        } else {
+            for (v, &(lo, hi)) in q_rand.iter_mut().zip(robot.limits()) {
+                *v = if hi > lo {
+                    rng.random_range(lo..=hi)
+                } else {
+                    lo
+                };
+            }
+        }
         let new = match extend(&mut trees[first], &q_rand, &mut checks) {
             Extend::Trapped => continue,
             Extend::Reached(i) | Extend::Advanced(i) => i,

@@ -10,6 +10,7 @@ use crate::delaunay::{DelaunayError, Tetrahedralization};
 use crate::math::{Point3, Real};
 use crate::robot::{Robot, max_joint_step};
 use crate::sampling::{self, SamplingError};
+use crate::spatial::ConfigIndex;
 use crate::termination::Termination;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -104,6 +105,11 @@ pub fn build(
     // Nodes, point-major.
     let mut node_of = vec![u32::MAX; samples.len() * sheets];
     let (mut node_point, mut node_sheet, mut node_configs) = (Vec::new(), Vec::new(), Vec::new());
+    // The sampled layer: every SAMPLED_LAYER_EVERY-th point's own sampled configuration is
+    // a node too (unless a sheet took it), so the nodes cover the free joint space
+    // uniformly and not only the few IK sheets over the point cloud (docs/design.md,
+    // "Joint-space coverage").
+    let mut sampled_nodes = Vec::new();
     for p in 0..samples.len() {
         for (s, sheet) in labels.iter().enumerate() {
             if let Some(q) = &sheet[p] {
@@ -112,6 +118,17 @@ pub fn build(
                 node_sheet.push(s as u8);
                 node_configs.extend_from_slice(q);
             }
+        }
+        let own = samples.config(p);
+        if p % defaults::SAMPLED_LAYER_EVERY == 0
+            && !labels
+                .iter()
+                .any(|sheet| sheet[p].as_ref().is_some_and(|q| &q[..] == own))
+        {
+            sampled_nodes.push(node_point.len() as u32);
+            node_point.push(p as u32);
+            node_sheet.push(sheets as u8);
+            node_configs.extend_from_slice(own);
         }
     }
     times.continuation = ms(t);
@@ -146,6 +163,26 @@ pub fn build(
             }
         }
     }
+    let self_motion_end = candidates.len();
+    // Joint-space neighbours of the sampled layer (PRM-style k-nearest, any layer).
+    let index = ConfigIndex::new(&node_configs, dof);
+    let mut layer: Vec<(u32, u32)> = sampled_nodes
+        .par_iter()
+        .flat_map_iter(|&n| {
+            index
+                .nearest(config(n), defaults::JOINT_LAYER_NEIGHBOURS + 1)
+                .into_iter()
+                .filter(move |&m| m != n)
+                .map(move |m| (n.min(m), n.max(m)))
+        })
+        .collect();
+    layer.sort_unstable();
+    layer.dedup();
+    candidates.extend(
+        layer
+            .into_iter()
+            .map(|(a, b)| (a, b, defaults::MAX_JOINT_LAYER_STEP)),
+    );
     let kept: Vec<Option<f32>> = candidates
         .par_iter()
         .map(|&(a, b, bound)| {
@@ -163,11 +200,13 @@ pub fn build(
         return Err(BuildError::Cancelled);
     }
     let mut edges = Vec::new();
-    let mut self_motion_edges = 0;
+    let (mut self_motion_edges, mut joint_layer_edges) = (0, 0);
     for (i, (&(a, b, _), w)) in candidates.iter().zip(&kept).enumerate() {
         if let Some(w) = w {
             edges.push((a.min(b), a.max(b), *w));
-            if i >= delaunay_candidates {
+            if i >= self_motion_end {
+                joint_layer_edges += 1;
+            } else if i >= delaunay_candidates {
                 self_motion_edges += 1;
             }
         }
@@ -195,6 +234,8 @@ pub fn build(
         candidate_edges: candidates.len(),
         kept_edges: edges.len(),
         self_motion_edges,
+        sampled_nodes: sampled_nodes.len(),
+        joint_layer_edges,
         components: count,
         largest_component: sizes.iter().copied().max().unwrap_or(0),
         table_bytes: tables.bytes(),

@@ -15,7 +15,7 @@ pub mod storage;
 
 pub(crate) use builder::trace_length_from;
 pub use builder::{BuildError, build, trace_length};
-pub use params::{MAX_PHI_GRID, MAX_SHEETS, ParamsError, RoadmapParams};
+pub use params::{MAX_PHI_GRID, MAX_SHEETS, ParamsError, RoadmapParams, max_nodes};
 
 use crate::all_pairs::AllPairs;
 use crate::math::Real;
@@ -33,6 +33,10 @@ pub struct BuildStats {
     pub kept_edges: usize,
     /// Self-motion edges kept.
     pub self_motion_edges: usize,
+    /// Nodes of the sampled layer (points' own sampled configurations no sheet took).
+    pub sampled_nodes: usize,
+    /// Joint-layer edges kept (joint-space nearest neighbours of the sampled layer).
+    pub joint_layer_edges: usize,
     /// Connected components of the graph.
     pub components: usize,
     /// Nodes in the largest component.
@@ -115,6 +119,11 @@ impl Roadmap {
     /// The configuration of node `n`.
     pub fn node_config(&self, n: usize) -> &[Real] {
         &self.node_configs[n * self.dof..(n + 1) * self.dof]
+    }
+
+    /// Every node's configuration, row-major (`dof` values each).
+    pub fn node_configs(&self) -> &[Real] {
+        &self.node_configs
     }
 
     /// The kept edges `(a, b, weight)`, `a < b`.

@@ -52,6 +52,14 @@ pub struct ParamsError {
     pub reason: String,
 }
 
+/// The most nodes a roadmap of `samples` points on `sheets` sheets can have: one per
+/// point and sheet, plus the sampled layer (one point in
+/// [`defaults::SAMPLED_LAYER_EVERY`]).
+pub fn max_nodes(samples: u64, sheets: u64) -> u64 {
+    let layer = samples.div_ceil(defaults::SAMPLED_LAYER_EVERY as u64);
+    samples.saturating_mul(sheets).saturating_add(layer)
+}
+
 impl RoadmapParams {
     /// Checks the ranges.
     ///

@@ -13,7 +13,7 @@
 //! 72      8     payload length (u64)
 //! 80      8     payload checksum (xxh3-64 of the payload)
 //! 88      8     header checksum (xxh3-64 of bytes 0..88)
-//! 96      ...   payload: stats (fixed 18 x 8 bytes), points f64 x 3, node points u32,
+//! 96      ...   payload: stats (fixed 20 x 8 bytes), points f64 x 3, node points u32,
 //!               node configs f64 x dof, edges (u32, u32, f32), node sheets u8 (padded
 //!               to 8), distances f32 x nodes^2, next hops u16/u32 x nodes^2 (padded)
 //! ```
@@ -32,11 +32,11 @@ use xxhash_rust::xxh3::{Xxh3, xxh3_64};
 /// File magic.
 pub const MAGIC: [u8; 8] = *b"ARMPLAN\0";
 /// Current format version; any other is rejected.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 const HEADER_LEN: usize = 96;
 /// Bytes read per `read_exact` call when loading arrays.
 const READ_CHUNK_BYTES: usize = 16 << 20;
-const STATS_WORDS: usize = 18;
+const STATS_WORDS: usize = 20;
 /// The most nodes a stored roadmap may declare.
 pub const MAX_NODES: usize = 200_000;
 
@@ -152,6 +152,8 @@ fn payload_parts(r: &Roadmap) -> Vec<std::borrow::Cow<'_, [u8]>> {
         t.edges.to_bits(),
         t.tables.to_bits(),
         t.total.to_bits(),
+        s.sampled_nodes as u64,
+        s.joint_layer_edges as u64,
     ];
     let mut edges = Vec::with_capacity(r.edges.len() * 12);
     for &(a, b, w) in &r.edges {
@@ -375,6 +377,8 @@ pub fn read(
             tables: f(16),
             total: f(17),
         },
+        sampled_nodes: w[18] as usize,
+        joint_layer_edges: w[19] as usize,
     };
     Ok((
         Roadmap {

@@ -24,7 +24,7 @@ use crate::roadmap::RoadmapParams;
 use crate::robot::{Convention, Robot};
 
 /// Bumped whenever the roadmap build changes what it produces for the same scene.
-pub const ALGORITHM_VERSION: u32 = 2;
+pub const ALGORITHM_VERSION: u32 = 3;
 
 /// A scene hash (BLAKE3, 32 bytes). Its `Display` is the 32-hex-digit `scene_id` (the
 /// first 16 bytes).

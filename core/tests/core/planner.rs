@@ -341,9 +341,11 @@ fn the_first_part_and_its_rest_answer_as_plan_does() {
         Endpoint::Joints(vec![9.0; 5]),
     ));
     let (mut done, mut local, mut post) = (0, 0, 0);
-    for optimize in [false, true] {
+    // Without neighbours the roadmap has no candidates: hard pairs reach the local planner.
+    for (optimize, neighbours) in [(false, 8), (true, 8), (true, 0)] {
         let options = PlanOptions {
             optimize,
+            neighbours,
             ..PlanOptions::default()
         };
         for (start, goal) in &queries {

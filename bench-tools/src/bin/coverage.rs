@@ -1,0 +1,267 @@
+//! Coverage of the prepared tables: which method answers seeded random valid start/goal
+//! pairs on a prepared scene (issue 16's measure), per arm.
+//!
+//! For each scene named on the command line, builds the roadmap (timed), draws `--pairs`
+//! seeded pairs of uniformly random valid configurations, half of them "hard" (their
+//! straight joint motion collides), plans each with the default options and with
+//! `optimize: false`, and prints one JSON line: the method distribution (`roadmap`,
+//! `direct`, `local`, `no_path`), the share answered without the local planner, the
+//! build's statistics, the medians and p99 of the table path's core compute and the
+//! local planner's time where it ran (`--neighbours 0` sends every query past the roadmap,
+//! to measure the local planner alone; `--recheck-iterations N` re-plans every `no_path`
+//! with an N-iteration local planner, to tell hard pairs from unsolvable ones).
+//!
+//! Scenes: `paper` (the paper's arm and box), `ur5-dh` (the UR5 DH example scene of
+//! `api/examples/scene-ur5.json`), `ur5` and `panda` (the URDF presets in a seeded
+//! table-top workcell of 15 boxes and cylinders, the collision bench's).
+//!
+//! ```text
+//! cargo run --release -p armplan-bench-tools --bin coverage -- paper ur5-dh ur5 panda --pairs 200
+//! ```
+
+use armplan_core::collision::CollisionChecker;
+use armplan_core::math::Real;
+use armplan_core::planner::{Endpoint, Method, PlanOptions, PlanStatus, Prepared};
+use armplan_core::roadmap::RoadmapParams;
+use armplan_core::robot::{self, Convention, Joint, Robot};
+use armplan_core::sampling;
+use armplan_core::scene::{self, Obstacle, Scene};
+use armplan_core::termination::Termination;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::json;
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::time::Instant;
+
+type Error = Box<dyn std::error::Error>;
+
+const USAGE: &str = "usage: coverage SCENE... [--pairs N] [--seed S] [--recheck-iterations N] [--neighbours K]  (scenes: paper ur5-dh ur5 panda)";
+
+fn main() -> Result<(), Error> {
+    let mut names = Vec::new();
+    let (mut pairs, mut seed, mut recheck) = (200usize, 11u64, 0usize);
+    let mut neighbours = PlanOptions::default().neighbours;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--pairs" => pairs = args.next().ok_or(USAGE)?.parse()?,
+            "--seed" => seed = args.next().ok_or(USAGE)?.parse()?,
+            "--recheck-iterations" => recheck = args.next().ok_or(USAGE)?.parse()?,
+            "--neighbours" => neighbours = args.next().ok_or(USAGE)?.parse()?,
+            _ if a.starts_with("--") => return Err(USAGE.into()),
+            _ => names.push(a),
+        }
+    }
+    if names.is_empty() {
+        return Err(USAGE.into());
+    }
+    for name in names {
+        let scene = scene_named(&name)?;
+        let t = Instant::now();
+        let prep = Prepared::build(scene, &Termination::never())?;
+        let build_ms = t.elapsed().as_secs_f64() * 1e3;
+        let qs = draw_pairs(prep.checker(), pairs, seed);
+        let full = PlanOptions {
+            neighbours,
+            ..Default::default()
+        };
+        let raw = PlanOptions {
+            optimize: false,
+            ..full.clone()
+        };
+        let mut local_us = Vec::new();
+        let (mut table_checks, mut table_pairs) = (Vec::new(), Vec::new());
+        let (mut table_connect, mut table_table) = (Vec::new(), Vec::new());
+        let mut counts = [0usize; 4];
+        let mut rechecked = 0;
+        let mut hard_counts = [0usize; 4];
+        let (mut table_us, mut full_us) = (Vec::new(), Vec::new());
+        for (k, (a, b)) in qs.iter().enumerate() {
+            let (s, g) = (Endpoint::Joints(a.clone()), Endpoint::Joints(b.clone()));
+            let out = prep.plan(&s, &g, &full, &Termination::never());
+            let slot = match out.status {
+                PlanStatus::Found { method, .. } => match method {
+                    Method::Roadmap => 0,
+                    Method::Direct => 1,
+                    Method::Local => 2,
+                },
+                _ => 3,
+            };
+            counts[slot] += 1;
+            if slot == 3 && recheck > 0 {
+                let long = PlanOptions {
+                    local_iterations: recheck,
+                    ..full.clone()
+                };
+                let out = prep.plan(&s, &g, &long, &Termination::never());
+                rechecked += usize::from(matches!(out.status, PlanStatus::Found { .. }));
+            }
+            if k % 2 == 1 {
+                hard_counts[slot] += 1;
+            }
+            full_us.push(out.timing.total);
+            if slot >= 2 {
+                local_us.push(out.timing.local);
+            }
+            let out = prep.plan(&s, &g, &raw, &Termination::never());
+            if matches!(
+                out.status,
+                PlanStatus::Found {
+                    method: Method::Roadmap | Method::Direct,
+                    ..
+                }
+            ) {
+                table_us.push(out.timing.total);
+                table_checks.push(f64::from(out.stats.motion_checks));
+                table_connect.push(out.timing.connect);
+                table_table.push(out.timing.table);
+                table_pairs.push(f64::from(out.stats.pairs_tried));
+            }
+        }
+        let found = counts[0] + counts[1] + counts[2];
+        let stats = prep.roadmap().stats();
+        println!(
+            "{}",
+            json!({
+                "scene": name,
+                "pairs": qs.len(),
+                "build_ms": build_ms,
+                "nodes": stats.nodes,
+                "edges": stats.kept_edges,
+                "components": stats.components,
+                "largest_component": stats.largest_component,
+                "table_bytes": stats.table_bytes,
+                "stage_ms": {
+                    "sampling": stats.timing_ms.sampling,
+                    "delaunay": stats.timing_ms.delaunay,
+                    "continuation": stats.timing_ms.continuation,
+                    "edges": stats.timing_ms.edges,
+                    "tables": stats.timing_ms.tables,
+                },
+                "methods": {"roadmap": counts[0], "direct": counts[1], "local": counts[2], "no_path": counts[3]},
+                "hard_methods": {"roadmap": hard_counts[0], "direct": hard_counts[1], "local": hard_counts[2], "no_path": hard_counts[3]},
+                "no_path_solved_by_long_local": rechecked,
+                "without_local": (counts[0] + counts[1]) as f64 / found.max(1) as f64,
+                "table_path_motion_checks": {"median": quantile(&mut table_checks, 0.5), "p99": quantile(&mut table_checks, 0.99)},
+                "table_path_pairs_tried": {"median": quantile(&mut table_pairs, 0.5), "p99": quantile(&mut table_pairs, 0.99)},
+                "table_path_stage_us": {"connect_median": quantile(&mut table_connect, 0.5), "table_median": quantile(&mut table_table, 0.5)},
+                "table_path_us": {"median": quantile(&mut table_us, 0.5), "p99": quantile(&mut table_us, 0.99)},
+                "local_planner_us": {"median": quantile(&mut local_us, 0.5), "p99": quantile(&mut local_us, 0.99), "mean": local_us.iter().sum::<f64>() / local_us.len().max(1) as f64},
+                "optimised_us": {"median": quantile(&mut full_us, 0.5), "p99": quantile(&mut full_us, 0.99)},
+            })
+        );
+    }
+    Ok(())
+}
+
+/// `n` pairs of valid configurations, alternately any pair and a pair whose straight
+/// motion collides.
+fn draw_pairs(c: &CollisionChecker, n: usize, seed: u64) -> Vec<(Vec<Real>, Vec<Real>)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let a = sampling::random_valid(c, &mut rng, 1_000_000).expect("a valid configuration");
+        let b = sampling::random_valid(c, &mut rng, 1_000_000).expect("a valid configuration");
+        if out.len() % 2 == 0 || !c.check_motion(&a, &b) {
+            out.push((a, b));
+        }
+    }
+    out
+}
+
+fn quantile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+fn scene_named(name: &str) -> Result<Scene, Error> {
+    Ok(match name {
+        "paper" => Scene::paper(RoadmapParams::default()),
+        "ur5-dh" => {
+            let tau = 2.0 * PI;
+            let j = |alpha, a, d, lim: Real| Joint::new(alpha, a, d, -lim, lim);
+            let robot = Robot::new(
+                Convention::Standard,
+                vec![
+                    j(FRAC_PI_2, 0.0, 0.089159, tau),
+                    j(0.0, -0.425, 0.0, tau),
+                    j(0.0, -0.39225, 0.0, PI),
+                    j(FRAC_PI_2, 0.0, 0.10915, tau),
+                    j(-FRAC_PI_2, 0.0, 0.09465, tau),
+                    j(0.0, 0.0, 0.0823, tau),
+                ],
+                &[0.06, 0.05, 0.04, 0.04, 0.04, 0.03],
+            )?;
+            let yaw = PI / 4.0;
+            Scene::new(
+                robot,
+                vec![
+                    Obstacle::HalfSpace {
+                        normal: [0.0, 0.0, 1.0],
+                        offset: -0.08,
+                    },
+                    Obstacle::Box {
+                        center: [0.35, 0.35, 0.2],
+                        size: [0.2, 0.2, 0.4],
+                        rotation: [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()],
+                    },
+                ],
+                RoadmapParams {
+                    samples: 3000,
+                    seed: 7,
+                    margin: 0.005,
+                    max_edge_step: 0.8,
+                    ..Default::default()
+                },
+            )?
+        }
+        "ur5" | "panda" => Scene::new(
+            robot::preset(name).ok_or("no such preset")?,
+            workcell(7),
+            RoadmapParams::default(),
+        )?,
+        _ => return Err(format!("unknown scene {name}\n{USAGE}").into()),
+    })
+}
+
+/// The collision bench's table-top workcell (metres, base at the origin): the table and
+/// 14 seeded boxes and cylinders of 4-12 cm on and above it.
+fn workcell(seed: u64) -> Vec<Obstacle> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = vec![Obstacle::Box {
+        center: [0.55, 0.0, -0.02],
+        size: [0.9, 1.4, 0.04],
+        rotation: scene::IDENTITY_ROTATION,
+    }];
+    for k in 0..14 {
+        let center = [
+            rng.random_range(0.3..0.8),
+            rng.random_range(-0.6..0.6),
+            rng.random_range(0.05..0.6),
+        ];
+        let yaw: Real = rng.random_range(-3.1..3.1);
+        let rotation = [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()];
+        out.push(if k % 2 == 0 {
+            Obstacle::Box {
+                center,
+                size: [
+                    rng.random_range(0.04..0.12),
+                    rng.random_range(0.04..0.12),
+                    rng.random_range(0.04..0.12),
+                ],
+                rotation,
+            }
+        } else {
+            Obstacle::Cylinder {
+                center,
+                radius: rng.random_range(0.02..0.06),
+                height: rng.random_range(0.04..0.12),
+                rotation,
+            }
+        });
+    }
+    out
+}
