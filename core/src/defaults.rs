@@ -66,8 +66,10 @@ pub const PLAN_SEED: u64 = 1;
 /// Default roadmap points tried around each endpoint (their nodes on every layer), and
 /// nodes nearest in joint space: more finds connections past obstacles more often, at
 /// `O(k^2)` table look-ups, up to `k` IK solves and a few certified motion checks per
-/// candidate node.
-pub const NEIGHBOURS: usize = 8;
+/// candidate node. Measured (`coverage` tool, 200 random pairs): 6 answers as many from
+/// the tables as 8 on the paper scene (199) and the Panda (196), with the paper's
+/// table-path median 42 us instead of 58 us; 4 loses three Panda pairs.
+pub const NEIGHBOURS: usize = 6;
 /// Default iteration budget of the local planner (RRT-Connect): more solves harder
 /// queries the roadmap misses, at up to that many certified motion checks.
 pub const LOCAL_ITERATIONS: usize = 4_000;

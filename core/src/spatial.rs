@@ -68,11 +68,26 @@ impl PointIndex {
 }
 
 /// Nearest-neighbour index over joint vectors (joint space, Euclidean: the metric of
-/// [`crate::robot::joint_distance`]), for roadmap nodes. Vectors of any length up to
-/// [`MAX_DOF`] are padded with zeros, which changes no distance.
+/// [`crate::robot::joint_distance`]), for roadmap nodes. The tree has the vectors' own
+/// dimension for 1 to 8 joints (a tree padded with constant dimensions spends its splits
+/// on them: a 12-D tree over the paper arm's 5-D nodes took a quarter of a table-path
+/// query); longer vectors are padded with zeros to [`MAX_DOF`], which changes no distance.
 pub struct ConfigIndex {
-    tree: Option<ImmutableKdTree<Real, MAX_DOF>>,
+    tree: Option<Tree>,
     len: usize,
+}
+
+/// A k-d tree of the index's dimension.
+enum Tree {
+    D1(ImmutableKdTree<Real, 1>),
+    D2(ImmutableKdTree<Real, 2>),
+    D3(ImmutableKdTree<Real, 3>),
+    D4(ImmutableKdTree<Real, 4>),
+    D5(ImmutableKdTree<Real, 5>),
+    D6(ImmutableKdTree<Real, 6>),
+    D7(ImmutableKdTree<Real, 7>),
+    D8(ImmutableKdTree<Real, 8>),
+    Padded(ImmutableKdTree<Real, MAX_DOF>),
 }
 
 impl std::fmt::Debug for ConfigIndex {
@@ -83,10 +98,59 @@ impl std::fmt::Debug for ConfigIndex {
     }
 }
 
-fn padded(q: &[Real]) -> [Real; MAX_DOF] {
-    let mut p = [0.0; MAX_DOF];
-    p[..q.len()].copy_from_slice(q);
+/// `q` zero-padded (or cut) to `K` values.
+fn padded<const K: usize>(q: &[Real]) -> [Real; K] {
+    let mut p = [0.0; K];
+    let n = q.len().min(K);
+    p[..n].copy_from_slice(&q[..n]);
     p
+}
+
+fn tree_of<const K: usize>(configs: &[Real], dof: usize) -> Option<ImmutableKdTree<Real, K>> {
+    let rows: Vec<[Real; K]> = configs.chunks_exact(dof).map(padded::<K>).collect();
+    if rows.is_empty() {
+        None
+    } else {
+        ImmutableKdTree::new_from_slice(&rows).ok()
+    }
+}
+
+fn nearest_n_of<const K: usize>(
+    tree: &ImmutableKdTree<Real, K>,
+    q: &[Real],
+    k: NonZero<usize>,
+) -> Vec<(Real, u32)> {
+    tree.query(&padded::<K>(q))
+        .nearest_n::<SquaredEuclidean<Real>>(k)
+        .execute()
+        .into_iter()
+        .map(|r| (r.distance, r.item))
+        .collect()
+}
+
+fn nearest_one_of<const K: usize>(tree: &ImmutableKdTree<Real, K>, q: &[Real]) -> (u32, Real) {
+    let r = tree
+        .query(&padded::<K>(q))
+        .nearest_one::<SquaredEuclidean<Real>>()
+        .execute();
+    (r.item, r.distance)
+}
+
+/// Runs `$body` with `$t` bound to the tree of whatever dimension `$tree` has.
+macro_rules! with_tree {
+    ($tree:expr, $t:ident => $body:expr) => {
+        match $tree {
+            Tree::D1($t) => $body,
+            Tree::D2($t) => $body,
+            Tree::D3($t) => $body,
+            Tree::D4($t) => $body,
+            Tree::D5($t) => $body,
+            Tree::D6($t) => $body,
+            Tree::D7($t) => $body,
+            Tree::D8($t) => $body,
+            Tree::Padded($t) => $body,
+        }
+    };
 }
 
 impl ConfigIndex {
@@ -105,15 +169,20 @@ impl ConfigIndex {
     /// ```
     pub fn new(configs: &[Real], dof: usize) -> Self {
         assert!(dof > 0 && dof <= MAX_DOF && configs.len().is_multiple_of(dof));
-        let rows: Vec<[Real; MAX_DOF]> = configs.chunks_exact(dof).map(padded).collect();
-        let tree = if rows.is_empty() {
-            None
-        } else {
-            ImmutableKdTree::new_from_slice(&rows).ok()
+        let tree = match dof {
+            1 => tree_of::<1>(configs, dof).map(Tree::D1),
+            2 => tree_of::<2>(configs, dof).map(Tree::D2),
+            3 => tree_of::<3>(configs, dof).map(Tree::D3),
+            4 => tree_of::<4>(configs, dof).map(Tree::D4),
+            5 => tree_of::<5>(configs, dof).map(Tree::D5),
+            6 => tree_of::<6>(configs, dof).map(Tree::D6),
+            7 => tree_of::<7>(configs, dof).map(Tree::D7),
+            8 => tree_of::<8>(configs, dof).map(Tree::D8),
+            _ => tree_of::<MAX_DOF>(configs, dof).map(Tree::Padded),
         };
         Self {
             tree,
-            len: rows.len(),
+            len: configs.len() / dof,
         }
     }
 
@@ -126,13 +195,7 @@ impl ConfigIndex {
         let (Some(tree), Some(k)) = (&self.tree, NonZero::new(k.min(self.len))) else {
             return Vec::new();
         };
-        let mut found: Vec<(Real, u32)> = tree
-            .query(&padded(q))
-            .nearest_n::<SquaredEuclidean<Real>>(k)
-            .execute()
-            .into_iter()
-            .map(|r| (r.distance, r.item))
-            .collect();
+        let mut found = with_tree!(tree, t => nearest_n_of(t, q, k));
         found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         found.into_iter().map(|(_, i)| i).collect()
     }
@@ -144,11 +207,7 @@ impl ConfigIndex {
     /// `O(log n)` expected.
     pub fn nearest_one(&self, q: &[Real]) -> Option<(u32, Real)> {
         let tree = self.tree.as_ref()?;
-        let r = tree
-            .query(&padded(q))
-            .nearest_one::<SquaredEuclidean<Real>>()
-            .execute();
-        Some((r.item, r.distance))
+        Some(with_tree!(tree, t => nearest_one_of(t, q)))
     }
 
     /// Number of configurations.
@@ -159,5 +218,42 @@ impl ConfigIndex {
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.len == 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// The per-dimension trees and the padded one answer as a brute-force scan does, for
+    /// every dimension a robot may have.
+    #[test]
+    fn config_nearest_matches_a_scan_in_every_dimension() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for dof in 1..=MAX_DOF {
+            let configs: Vec<Real> = (0..300 * dof)
+                .map(|_| rng.random_range(-3.0..3.0))
+                .collect();
+            let index = ConfigIndex::new(&configs, dof);
+            assert_eq!(index.len(), 300);
+            for _ in 0..20 {
+                let q: Vec<Real> = (0..dof).map(|_| rng.random_range(-3.5..3.5)).collect();
+                let mut scan: Vec<(Real, u32)> = configs
+                    .chunks_exact(dof)
+                    .enumerate()
+                    .map(|(i, c)| (crate::robot::joint_distance(c, &q), i as u32))
+                    .collect();
+                scan.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let want: Vec<u32> = scan.iter().take(7).map(|x| x.1).collect();
+                assert_eq!(index.nearest(&q, 7), want, "dof {dof}");
+                assert_eq!(
+                    index.nearest_one(&q).map(|x| x.0),
+                    Some(want[0]),
+                    "dof {dof}"
+                );
+            }
+        }
+        assert!(ConfigIndex::new(&[], 3).nearest(&[0.0; 3], 2).is_empty());
     }
 }

@@ -9,7 +9,10 @@
 //! build's statistics, the medians and p99 of the table path's core compute and the
 //! local planner's time where it ran (`--neighbours 0` sends every query past the roadmap,
 //! to measure the local planner alone; `--recheck-iterations N` re-plans every `no_path`
-//! with an N-iteration local planner, to tell hard pairs from unsolvable ones).
+//! with an N-iteration local planner, to tell hard pairs from unsolvable ones;
+//! `--table-repeat N` plans each table-path query N times, for profiles of it;
+//! `--export-no-path DIR` writes every `no_path` pair of the URDF scenes as a
+//! `bench/mbm/` problem file, for `bench/mbm/run_ompl.py --problems DIR --time-limit 5`).
 //!
 //! Scenes: `paper` (the paper's arm and box), `ur5-dh` (the UR5 DH example scene of
 //! `api/examples/scene-ur5.json`), `ur5` and `panda` (the URDF presets in a seeded
@@ -35,12 +38,14 @@ use std::time::Instant;
 
 type Error = Box<dyn std::error::Error>;
 
-const USAGE: &str = "usage: coverage SCENE... [--pairs N] [--seed S] [--recheck-iterations N] [--neighbours K]  (scenes: paper ur5-dh ur5 panda)";
+const USAGE: &str = "usage: coverage SCENE... [--pairs N] [--seed S] [--recheck-iterations N] [--neighbours K] [--table-repeat N] [--export-no-path DIR]  (scenes: paper ur5-dh ur5 panda)";
 
 fn main() -> Result<(), Error> {
     let mut names = Vec::new();
     let (mut pairs, mut seed, mut recheck) = (200usize, 11u64, 0usize);
     let mut neighbours = PlanOptions::default().neighbours;
+    let mut repeat = 1usize;
+    let mut export: Option<std::path::PathBuf> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -48,6 +53,8 @@ fn main() -> Result<(), Error> {
             "--seed" => seed = args.next().ok_or(USAGE)?.parse()?,
             "--recheck-iterations" => recheck = args.next().ok_or(USAGE)?.parse()?,
             "--neighbours" => neighbours = args.next().ok_or(USAGE)?.parse()?,
+            "--table-repeat" => repeat = args.next().ok_or(USAGE)?.parse()?,
+            "--export-no-path" => export = Some(args.next().ok_or(USAGE)?.into()),
             _ if a.starts_with("--") => return Err(USAGE.into()),
             _ => names.push(a),
         }
@@ -88,6 +95,9 @@ fn main() -> Result<(), Error> {
                 _ => 3,
             };
             counts[slot] += 1;
+            if let (3, Some(dir)) = (slot, &export) {
+                export_problem(dir, &name, k, prep.scene(), a, b)?;
+            }
             if slot == 3 && recheck > 0 {
                 let long = PlanOptions {
                     local_iterations: recheck,
@@ -103,7 +113,10 @@ fn main() -> Result<(), Error> {
             if slot >= 2 {
                 local_us.push(out.timing.local);
             }
-            let out = prep.plan(&s, &g, &raw, &Termination::never());
+            let mut out = prep.plan(&s, &g, &raw, &Termination::never());
+            for _ in 1..repeat {
+                out = prep.plan(&s, &g, &raw, &Termination::never());
+            }
             if matches!(
                 out.status,
                 PlanStatus::Found {
@@ -151,6 +164,52 @@ fn main() -> Result<(), Error> {
             })
         );
     }
+    Ok(())
+}
+
+/// Writes a `no_path` pair of a URDF-preset scene as a `bench/mbm/` problem file (the
+/// scene in the wire format, boxes and cylinders only). Other scenes are skipped.
+fn export_problem(
+    dir: &std::path::Path,
+    name: &str,
+    k: usize,
+    scene: &Scene,
+    a: &[Real],
+    b: &[Real],
+) -> Result<(), Error> {
+    if name != "ur5" && name != "panda" {
+        return Ok(());
+    }
+    let obstacles: Vec<serde_json::Value> = scene
+        .obstacles()
+        .iter()
+        .filter_map(|o| match o {
+            Obstacle::Box {
+                center,
+                size,
+                rotation,
+            } => Some(json!({"type": "box", "center": center, "size": size, "rotation": rotation})),
+            Obstacle::Cylinder {
+                center,
+                radius,
+                height,
+                rotation,
+            } => Some(
+                json!({"type": "cylinder", "center": center, "radius": radius,
+                             "height": height, "rotation": rotation}),
+            ),
+            _ => None,
+        })
+        .collect();
+    std::fs::create_dir_all(dir)?;
+    let problem = json!({
+        "scene": {"robot": name, "obstacles": obstacles, "roadmap": {"margin": scene.params().margin}},
+        "start": a, "goal": b, "family": "coverage", "robot": name, "index": k,
+    });
+    std::fs::write(
+        dir.join(format!("{name}-{k:04}.json")),
+        serde_json::to_string(&problem)?,
+    )?;
     Ok(())
 }
 

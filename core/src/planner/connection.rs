@@ -14,6 +14,16 @@ use crate::termination::Termination;
 /// Pairs sorted before the first is tried (see [`roadmap_path`]).
 const FIRST_PAIRS: usize = 32;
 
+/// A path read from the roadmap: its waypoints, and which of them are roadmap nodes.
+pub(super) struct RoadmapPath {
+    /// Endpoint, connection waypoints, the nodes, connection waypoints, endpoint.
+    pub waypoints: Vec<Joints>,
+    /// The known part: waypoints `nodes.0..=nodes.1` are the roadmap path between the two
+    /// candidate nodes, of end-effector trace length `nodes.2` (the table's distance: the
+    /// sum of its edges' weights, each the trace length computed at build time).
+    pub nodes: (usize, usize, f64),
+}
+
 /// The best start/goal node pair by table look-up whose connections are certified, and
 /// the waypoints of the path through the roadmap.
 pub(super) fn roadmap_path(
@@ -22,7 +32,7 @@ pub(super) fn roadmap_path(
     g: &Resolved,
     stats: &mut PlanStats,
     term: &Termination,
-) -> Option<Vec<Joints>> {
+) -> Option<RoadmapPath> {
     let tables = prep.roadmap.tables();
     let mut pairs: Vec<(f32, u32, u32)> =
         Vec::with_capacity(s.candidates.len() * g.candidates.len());
@@ -78,14 +88,20 @@ pub(super) fn roadmap_path(
         let mut path = Vec::with_capacity(nodes.len() + 4);
         path.push(a.config);
         path.extend(via_a);
+        let first = path.len();
         path.extend(
             nodes
                 .iter()
                 .map(|&n| Joints::from_slice(prep.roadmap.node_config(n as usize))),
         );
+        let last = path.len() - 1;
         path.extend(via_b);
         path.push(b.config);
-        return Some(path);
+        let known = f64::from(tables.dist_row(a.node)[b.node as usize]);
+        return Some(RoadmapPath {
+            waypoints: path,
+            nodes: (first, last, known),
+        });
     }
     None
 }

@@ -89,7 +89,8 @@ pub struct PlanOptions {
     pub goal_weight: Real,
     /// Seed of the shortcutting and local planner RNG (default 1).
     pub seed: u64,
-    /// Roadmap points tried around each endpoint (default 8).
+    /// Roadmap points tried around each endpoint, and nodes nearest it in joint space
+    /// (default 6).
     pub neighbours: usize,
     /// Run the local planner when the roadmap gives nothing (default `true`).
     pub local_planner: bool,

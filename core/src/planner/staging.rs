@@ -173,7 +173,9 @@ pub(super) fn first(
     }
 
     let t = Instant::now();
-    let mut found = roadmap_path(prep, &s, &g, &mut stats, budget.unwrap_or(term));
+    let read = roadmap_path(prep, &s, &g, &mut stats, budget.unwrap_or(term));
+    let known = read.as_ref().map(|r| r.nodes);
+    let mut found = read.map(|r| r.waypoints);
     timing.table = us(t);
     let mut method = Method::Roadmap;
 
@@ -213,8 +215,14 @@ pub(super) fn first(
             next: Next::Post { raw, method },
         });
     }
-    let status = post_process(prep, raw, method, options, term, &mut timing, &mut stats);
-    done(status, timing, stats)
+    // Without optimisation the raw path is the answer: its roadmap part's length is known.
+    let known = if method == Method::Roadmap {
+        known
+    } else {
+        None
+    };
+    let path = make_path_known(prep, &raw, known);
+    done(PlanStatus::Found { method, path }, timing, stats)
 }
 
 /// Optimises (with `options.optimize`), re-verifies and measures a raw path made by
@@ -231,8 +239,6 @@ fn post_process(
 ) -> PlanStatus {
     if !options.optimize {
         // The raw path needs no re-check (see below).
-        let t = Instant::now();
-        timing.verify = us(t);
         let path = make_path(prep, &raw);
         return PlanStatus::Found { method, path };
     }
@@ -283,6 +289,13 @@ fn verify(prep: &Prepared, path: &[Joints]) -> bool {
 
 /// Lengths and positions of a waypoint list.
 pub(super) fn make_path(prep: &Prepared, path: &[Joints]) -> Path {
+    make_path_known(prep, path, None)
+}
+
+/// [`make_path`], with the end-effector trace length of waypoints `known.0..=known.1`
+/// given as `known.2` instead of integrated (a roadmap part, whose length the table
+/// holds: one look-up instead of an FK every 0.1 rad).
+fn make_path_known(prep: &Prepared, path: &[Joints], known: Option<(usize, usize, f64)>) -> Path {
     let robot = prep.checker.robot();
     let dof = robot.dof();
     let mut joints = Vec::with_capacity(path.len() * dof);
@@ -292,9 +305,14 @@ pub(super) fn make_path(prep: &Prepared, path: &[Joints]) -> Path {
         points.push(robot.end_effector(q));
     }
     let (mut cart, mut jl, mut step) = (0.0, 0.0, 0.0f64);
+    if let Some((_, _, len)) = known {
+        cart += len;
+    }
     for (k, w) in path.windows(2).enumerate() {
         // The trace starts at the waypoint's point, already computed: one FK fewer.
-        cart += trace_length_from(robot, &w[0], points[k], &w[1]);
+        if !known.is_some_and(|(first, last, _)| first <= k && k < last) {
+            cart += trace_length_from(robot, &w[0], points[k], &w[1]);
+        }
         jl += joint_distance(&w[0], &w[1]);
         step = step.max(max_joint_step(&w[0], &w[1]));
     }

@@ -386,3 +386,41 @@ fn the_first_part_and_its_rest_answer_as_plan_does() {
         FirstPart::OverBudget
     ));
 }
+
+/// A table path's Cartesian length takes its roadmap part from the table (the sum of the
+/// edges' build-time trace lengths) instead of integrating it again: it must equal the
+/// integrated trace of its waypoints (to the table's f32 precision).
+#[test]
+fn a_table_paths_length_is_its_integrated_trace() {
+    let prep = prepared(2);
+    let robot = prep.checker().robot();
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let options = PlanOptions {
+        optimize: false,
+        ..PlanOptions::default()
+    };
+    let mut roadmap = 0;
+    for _ in 0..30 {
+        let (a, b) = (random_valid(prep, &mut rng), random_valid(prep, &mut rng));
+        let out = prep.plan(
+            &Endpoint::Joints(a),
+            &Endpoint::Joints(b),
+            &options,
+            &Termination::never(),
+        );
+        let Some(path) = out.path() else { continue };
+        roadmap += usize::from(out.method() == Some(Method::Roadmap));
+        let w: Vec<Vec<Real>> = (0..path.len()).map(|i| path.waypoint(i).to_vec()).collect();
+        let integrated: Real = w
+            .windows(2)
+            .map(|s| armplan_core::roadmap::trace_length(robot, &s[0], &s[1]))
+            .sum();
+        let err = (path.cartesian_length - integrated).abs();
+        assert!(
+            err <= 1e-5 * integrated.max(1.0),
+            "{} vs {integrated}",
+            path.cartesian_length
+        );
+    }
+    assert!(roadmap >= 20, "{roadmap} roadmap answers of 30");
+}
