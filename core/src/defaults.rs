@@ -117,3 +117,15 @@ pub const NUMERIC_SEEDS: usize = 3;
 pub const POSTURE_STEPS: usize = 12;
 /// Fraction of the null-space difference taken per posture step (stability vs speed).
 pub const POSTURE_GAIN: Real = 0.5;
+
+// --- Trajectory (time parameterisation) tunables ------------------------------------------
+
+/// Default blend tolerance of [`crate::trajectory::TrajectoryOptions::max_deviation`]: the
+/// largest distance (L2, joint space, radians) a corner's circular blend may keep from the
+/// corner. Larger blends cut corners more (faster, since the arm need not slow down as much
+/// for a wider arc) at a larger departure from the certified waypoint polyline; 0 stops at
+/// every corner.
+pub const TRAJECTORY_MAX_DEVIATION: Real = 0.01;
+/// Default sampling step (seconds) of [`crate::trajectory::Trajectory::samples`]: smaller
+/// gives more points (finer execution), no other change.
+pub const TRAJECTORY_DT: Real = 0.01;

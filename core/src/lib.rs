@@ -29,6 +29,9 @@
 //!   roadmap is built from; it builds its collision world once and shares it.
 //! - [`planner`]: queries: endpoint resolution, connection search, staging, optimisation,
 //!   refining, the local planner; the typed outcome.
+//! - [`trajectory`]: time-optimal parameterisation of a joint-space path (Kunz & Stilman):
+//!   circular blends, phase-plane integration to velocity and acceleration limits, samples
+//!   and the blended geometry for certification.
 //!
 //! # Dependency order
 //! Each module uses only modules above it (read from the `use` lines; no circles):
@@ -62,3 +65,4 @@ pub mod sampling;
 pub mod scene;
 pub mod spatial;
 pub mod termination;
+pub mod trajectory;
