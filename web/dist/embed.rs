@@ -2,9 +2,9 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
-        "assets/index-C5EI33I_.js",
-        "\"da8fcd1375f4acef20a02747ceb02c54\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-C5EI33I_.js")),
+        "assets/index-BLyYKzsQ.js",
+        "\"bf63caa46f7754c3187bad3ac1830bc0\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-BLyYKzsQ.js")),
     ),
     (
         "assets/index-COyN0fGY.css",
@@ -13,7 +13,7 @@
     ),
     (
         "index.html",
-        "\"daee60fefa2c8654181a14507f88c973\"",
+        "\"64327c8a1c6cc4956f5ef3bc72b085a8\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]
