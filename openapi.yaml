@@ -1204,15 +1204,16 @@ paths:
                         "max_joint_step": 0.3627
                       },
                       "timing_us": {
-                        "connect": 65,
+                        "connect": 83,
                         "local": 0,
-                        "optimize": 112,
-                        "other": 2127,
+                        "optimize": 121,
+                        "other": 47,
                         "refine": 0,
-                        "shortcut": 272,
-                        "table": 51,
-                        "total": 2680,
-                        "verify": 53
+                        "shortcut": 315,
+                        "table": 55,
+                        "total": 685,
+                        "trajectory": 0,
+                        "verify": 64
                       }
                     }
                 noPath:
@@ -1220,19 +1221,20 @@ paths:
                   value:
                     {
                       "status": "no_path",
-                      "scene_id": "66333003244956de7798a0ace9633590",
+                      "scene_id": "f55ba8a6dd4f719e286bd8262eabc87d",
                       "cache": "built",
                       "method": "local",
                       "detail": "start and goal are not connected by the roadmap, the direct motion or the local planner",
                       "timing_us": {
-                        "connect": 14,
-                        "local": 14430,
+                        "connect": 31,
+                        "local": 9566,
                         "optimize": 0,
                         "other": 93,
                         "refine": 0,
                         "shortcut": 0,
-                        "table": 10,
-                        "total": 14547,
+                        "table": 12,
+                        "total": 9702,
+                        "trajectory": 0,
                         "verify": 0
                       }
                     }
@@ -1517,15 +1519,16 @@ paths:
                             "max_joint_step": 0.3627
                           },
                           "timing_us": {
-                            "connect": 30,
+                            "connect": 35,
                             "local": 0,
-                            "optimize": 90,
-                            "other": 9,
+                            "optimize": 112,
+                            "other": 10,
                             "refine": 0,
-                            "shortcut": 249,
+                            "shortcut": 253,
                             "table": 28,
-                            "total": 458,
-                            "verify": 52
+                            "total": 491,
+                            "trajectory": 0,
+                            "verify": 53
                           }
                         },
                         {
@@ -1679,14 +1682,15 @@ paths:
                             "max_joint_step": 0.3841
                           },
                           "timing_us": {
-                            "connect": 85,
+                            "connect": 91,
                             "local": 0,
-                            "optimize": 98,
-                            "other": 8,
+                            "optimize": 83,
+                            "other": 9,
                             "refine": 0,
-                            "shortcut": 300,
-                            "table": 30,
-                            "total": 582,
+                            "shortcut": 259,
+                            "table": 34,
+                            "total": 537,
+                            "trajectory": 0,
                             "verify": 61
                           }
                         },
@@ -2906,6 +2910,97 @@ components:
           minimum: 0
           maximum: 18446744073709551615
           default: 1
+        trajectory:
+          description: |
+            Ask for a timed trajectory of the path (`trajectory` in the answer): `true` for
+            the defaults, or the settings; `false` or absent for none. The trajectory is
+            time-optimal for the path with its corners blended by circular arcs (Kunz and
+            Stilman, RSS 2012) under per-joint velocity and acceleration limits, from rest
+            to rest; the swept blends are certified collision-free against the scene (a
+            blend that cannot be certified is made smaller, down to stopping at the corner).
+          oneOf:
+            - type: boolean
+            - $ref: '#/components/schemas/TrajectorySettings'
+    TrajectorySettings:
+      description: Settings of a timed trajectory; each optional with the stated default.
+      type: object
+      additionalProperties: false
+      properties:
+        dt:
+          description: Sampling step of the returned points (seconds).
+          type: number
+          minimum: 0.0001
+          maximum: 1
+          default: 0.01
+        max_deviation:
+          description: |
+            Largest distance (radians, joint space) of a corner blend from its corner; `0`
+            stops at every corner. Smaller in the answer (`trajectory.max_deviation`) when a
+            blend of this size could not be certified.
+          type: number
+          minimum: 0
+          maximum: 3.141592653589793
+          default: 0.01
+        limits: {$ref: '#/components/schemas/JointLimits'}
+        velocity_scale:
+          description: Factor on every velocity limit, in (0, 1].
+          type: number
+          exclusiveMinimum: 0
+          maximum: 1
+          default: 1
+        acceleration_scale:
+          description: Factor on every acceleration limit, in (0, 1].
+          type: number
+          exclusiveMinimum: 0
+          maximum: 1
+          default: 1
+    JointLimits:
+      description: |
+        Per-joint limits, one value per movable joint (base to tip), overriding the robot's
+        (URDF `<limit velocity>`) and the defaults (velocity 1 rad/s, acceleration 2 rad/s^2;
+        URDF has no acceleration limits). A wrong length or a value that is not a number in
+        (0, 1e6] is `422 invalid_params` naming it (`options.trajectory.limits.velocity[2]`).
+      type: object
+      additionalProperties: false
+      properties:
+        velocity:
+          type: array
+          items: {type: number, exclusiveMinimum: 0, maximum: 1000000}
+        acceleration:
+          type: array
+          items: {type: number, exclusiveMinimum: 0, maximum: 1000000}
+        jerk:
+          description: Not supported yet; any value is refused with `422 invalid_params`.
+          type: array
+          items: {type: number}
+    TimedTrajectory:
+      description: |
+        A timed trajectory in the shape of ROS `trajectory_msgs/JointTrajectory` (times in
+        seconds, as numbers): samples every `dt`, the first at rest at the start, the last
+        at rest at the goal (exactly at `duration`). At every instant each joint's speed and
+        acceleration are within the limits used; positions lie on the blended path, within
+        `max_deviation` of the planned waypoints.
+      type: object
+      required: [joint_names, points, duration, dt, max_deviation, velocity_limits, acceleration_limits]
+      properties:
+        joint_names: {type: array, items: {type: string}}
+        points:
+          type: array
+          minItems: 1
+          items: {$ref: '#/components/schemas/TrajectoryPoint'}
+        duration: {type: number, minimum: 0, description: 'Seconds from the first point to the last.'}
+        dt: {type: number, exclusiveMinimum: 0, description: 'Sampling step (seconds).'}
+        max_deviation: {type: number, minimum: 0, description: 'The blend deviation used (radians).'}
+        velocity_limits: {type: array, items: {type: number}, description: 'Per-joint velocity limits used (after scaling).'}
+        acceleration_limits: {type: array, items: {type: number}, description: 'Per-joint acceleration limits used (after scaling).'}
+    TrajectoryPoint:
+      type: object
+      required: [positions, velocities, accelerations, time_from_start]
+      properties:
+        positions: {type: array, items: {type: number}}
+        velocities: {type: array, items: {type: number}}
+        accelerations: {type: array, items: {type: number}}
+        time_from_start: {type: number, minimum: 0}
     PlanResponse:
       description: The answer to a query; `path` when `status` is `found`.
       type: object
@@ -2916,6 +3011,7 @@ components:
         cache: {$ref: '#/components/schemas/CacheOutcome'}
         method: {$ref: '#/components/schemas/PlanMethod'}
         path: {$ref: '#/components/schemas/PlannedPath'}
+        trajectory: {$ref: '#/components/schemas/TimedTrajectory'}
         timing_us: {$ref: '#/components/schemas/PlanTiming'}
         detail: {type: string, description: 'Why no path was found, or other remarks.'}
     PlanStatus:
@@ -2957,9 +3053,9 @@ components:
       description: >-
         Time per planning stage (microseconds); a stage that did not run is 0. The stages add
         up to `total` exactly: `total = connect + table + local + optimize + refine + shortcut
-        + verify + other`.
+        + verify + trajectory + other`.
       type: object
-      required: [total, connect, table, local, optimize, refine, shortcut, verify, other]
+      required: [total, connect, table, local, optimize, refine, shortcut, verify, trajectory, other]
       properties:
         total: {type: integer, minimum: 0, description: 'The whole request, waiting for the build excluded.'}
         connect: {type: integer, minimum: 0, description: 'Resolving start and goal and their roadmap candidates, IK included.'}
@@ -2969,6 +3065,7 @@ components:
         refine: {type: integer, minimum: 0}
         shortcut: {type: integer, minimum: 0}
         verify: {type: integer, minimum: 0}
+        trajectory: {type: integer, minimum: 0, description: 'Timing the path and certifying its blends (when `options.trajectory` asked for it).'}
         other: {type: integer, minimum: 0, description: 'Everything outside the planner stages: reading the endpoints, waiting for and handing over to a planning thread, measuring the path.'}
     BatchRequest:
       description: Many queries on one scene; exactly one of `scene_id` and `scene`.
@@ -3017,6 +3114,7 @@ components:
         status: {$ref: '#/components/schemas/PlanStatus'}
         method: {$ref: '#/components/schemas/PlanMethod'}
         path: {$ref: '#/components/schemas/PlannedPath'}
+        trajectory: {$ref: '#/components/schemas/TimedTrajectory'}
         timing_us: {$ref: '#/components/schemas/PlanTiming'}
         detail: {type: string}
     InvalidQuery:

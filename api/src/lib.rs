@@ -47,8 +47,9 @@ pub use kinematics::{
 };
 pub use plan::{
     BatchItem, BatchRequest, BatchResponse, CacheOutcome, Endpoint, InvalidQuery, InvalidStatus,
-    PlanMethod, PlanOptions, PlanRequest, PlanResponse, PlanStatus, PlanTiming, PlannedPath, Pose,
-    PoseTolerance, Query, QueryResult, Waypoint,
+    JointLimits, PlanMethod, PlanOptions, PlanRequest, PlanResponse, PlanStatus, PlanTiming,
+    PlannedPath, Pose, PoseTolerance, Query, QueryResult, TimedTrajectory, TrajectoryOption,
+    TrajectoryPoint, TrajectorySettings, Waypoint,
 };
 pub use problem::{PROBLEM_CONTENT_TYPE, Problem, ProblemCode};
 pub use robot::{JointKind, ModelGeometry, ModelLink, ModelShape, RobotModel};

@@ -207,6 +207,93 @@ pub struct PlanOptions {
     /// Seed of the shortcutting RNG. Default 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
+    /// Ask for a timed trajectory of the path: `true` (the defaults) or the settings.
+    /// `false` or absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<TrajectoryOption>,
+}
+
+/// `options.trajectory`: `true`/`false`, or the settings of the trajectory.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(untagged)]
+pub enum TrajectoryOption {
+    /// `true`: a trajectory with the defaults; `false`: none.
+    Flag(bool),
+    /// A trajectory with these settings.
+    Settings(TrajectorySettings),
+}
+
+/// Settings of a timed trajectory; every field optional.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectorySettings {
+    /// Sampling step of the returned points (seconds), in `[0.0001, 1]`. Default 0.01.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// Largest distance (radians, joint space) of a corner blend from its corner, `>= 0`
+    /// (`0`: stop at every corner). Default 0.01; smaller where a blend could not be
+    /// certified.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_deviation: Option<f64>,
+    /// Per-joint limits overriding the robot's (URDF `<limit velocity>`) and the defaults
+    /// (1 rad/s, 2 rad/s^2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<JointLimits>,
+    /// Factor in `(0, 1]` on every velocity limit. Default 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_scale: Option<f64>,
+    /// Factor in `(0, 1]` on every acceleration limit. Default 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration_scale: Option<f64>,
+}
+
+/// Per-joint limits, one value per movable joint, base to tip.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct JointLimits {
+    /// Velocity limits (rad/s; m/s for prismatic joints), each `> 0`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Vec<f64>>,
+    /// Acceleration limits (rad/s^2; m/s^2), each `> 0`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration: Option<Vec<f64>>,
+    /// Jerk limits (rad/s^3): not supported yet, refused with `422 invalid_params`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jerk: Option<Vec<f64>>,
+}
+
+/// A timed trajectory, in the shape of ROS `trajectory_msgs/JointTrajectory` (times in
+/// seconds as numbers).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct TimedTrajectory {
+    /// The movable joints, base to tip (the order of every vector).
+    pub joint_names: Vec<String>,
+    /// Samples every `dt`, the first at rest at the start, the last at rest at the goal.
+    pub points: Vec<TrajectoryPoint>,
+    /// Seconds from the first point to the last.
+    pub duration: f64,
+    /// The sampling step (seconds).
+    pub dt: f64,
+    /// The blend deviation used (radians): the requested one, or smaller when a blend of
+    /// that size could not be certified (0: stops at every corner).
+    pub max_deviation: f64,
+    /// The velocity limits used (after scaling).
+    pub velocity_limits: Vec<f64>,
+    /// The acceleration limits used (after scaling).
+    pub acceleration_limits: Vec<f64>,
+}
+
+/// One sample of a trajectory.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct TrajectoryPoint {
+    /// Joint positions.
+    pub positions: Vec<f64>,
+    /// Joint velocities.
+    pub velocities: Vec<f64>,
+    /// Joint accelerations.
+    pub accelerations: Vec<f64>,
+    /// Seconds from the start.
+    pub time_from_start: f64,
 }
 
 impl PlanOptions {
@@ -230,6 +317,9 @@ pub struct PlanResponse {
     /// The path; present when `status` is `found`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub path: Option<PlannedPath>,
+    /// The timed trajectory of the path, when `options.trajectory` asked for one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<TimedTrajectory>,
     /// Time per stage (microseconds).
     pub timing_us: PlanTiming,
     /// Why no path was found, or other remarks.
@@ -244,6 +334,7 @@ impl PlanResponse {
             status,
             method,
             path,
+            trajectory,
             timing_us,
             detail,
         } = result;
@@ -253,6 +344,7 @@ impl PlanResponse {
             cache,
             method,
             path,
+            trajectory,
             timing_us,
             detail,
         }
@@ -337,6 +429,9 @@ pub struct PlanTiming {
     pub shortcut: u64,
     /// Re-verifying the whole path (us).
     pub verify: u64,
+    /// Timing the path and certifying its blends, when a trajectory was asked for (us).
+    #[serde(default)]
+    pub trajectory: u64,
     /// Everything outside the planner's stages: reading the request's endpoints, waiting
     /// for and handing over to a planning thread, measuring the path (us).
     pub other: u64,
@@ -352,6 +447,7 @@ impl PlanTiming {
             + self.refine
             + self.shortcut
             + self.verify
+            + self.trajectory
     }
 
     /// Sets `total` to `total_us` (at least the stages' sum, against rounding) and
@@ -423,6 +519,9 @@ pub struct QueryResult {
     /// The path; present when `status` is `found`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub path: Option<PlannedPath>,
+    /// The timed trajectory of the path, when `options.trajectory` asked for one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<TimedTrajectory>,
     /// Time per stage (microseconds).
     pub timing_us: PlanTiming,
     /// Why no path was found, or other remarks.

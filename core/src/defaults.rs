@@ -151,3 +151,12 @@ pub const TRAJECTORY_MAX_DEVIATION: Real = 0.01;
 /// Default sampling step (seconds) of [`crate::trajectory::Trajectory::samples`]: smaller
 /// gives more points (finer execution), no other change.
 pub const TRAJECTORY_DT: Real = 0.01;
+
+// --- Trajectory limits -------------------------------------------------------------------
+
+/// Joint velocity limit (rad/s, or m/s for a prismatic joint) of a trajectory when neither
+/// the request nor the robot (URDF `<limit velocity>`) gives one.
+pub const VELOCITY_LIMIT: Real = 1.0;
+/// Joint acceleration limit (rad/s^2, or m/s^2) of a trajectory when the request gives
+/// none (URDF has no acceleration limits).
+pub const ACCELERATION_LIMIT: Real = 2.0;

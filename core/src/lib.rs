@@ -27,11 +27,12 @@
 //!   storage format.
 //! - [`scene`]: robot + obstacles + roadmap parameters, validated and hashed: the unit a
 //!   roadmap is built from; it builds its collision world once and shares it.
-//! - [`planner`]: queries: endpoint resolution, connection search, staging, optimisation,
-//!   refining, the local planner; the typed outcome.
 //! - [`trajectory`]: time-optimal parameterisation of a joint-space path (Kunz & Stilman):
 //!   circular blends, phase-plane integration to velocity and acceleration limits, samples
 //!   and the blended geometry for certification.
+//! - [`planner`]: queries: endpoint resolution, connection search, staging, optimisation,
+//!   refining, the local planner; the typed outcome; timed trajectories of its paths with
+//!   their blends certified.
 //!
 //! # Dependency order
 //! Each module uses only modules above it (read from the `use` lines; no circles):
@@ -48,6 +49,7 @@
 //! roadmap             -> math, termination, defaults, robot, collision, sampling,
 //!                        delaunay, all_pairs, spatial
 //! scene               -> math, robot, geometry, collision, roadmap
+//! trajectory          -> math, defaults
 //! planner             -> everything above
 //! ```
 #![warn(missing_docs)]

@@ -5,7 +5,8 @@
 //! Split by resource as `routes/` is: [`scene`] (scenes, robots, obstacles, roadmap
 //! parameters), [`plan`] (endpoints, options, outcomes, paths), [`kinematics`] (`/v1/fk`,
 //! `/v1/ik`), [`roadmap`] (build statistics, exports), [`robot`] (a scene's robot model),
-//! [`status`] (scene states and listings). Everything is re-exported here, so
+//! [`status`] (scene states and listings), [`trajectory`] (`options.trajectory` and the
+//! timed trajectory). Everything is re-exported here, so
 //! `crate::convert::{scene, stats, SceneInput, SceneRef, ...}` name the same items as before
 //! the split.
 //!
@@ -21,6 +22,7 @@ pub mod roadmap;
 pub mod robot;
 pub mod scene;
 pub mod status;
+pub mod trajectory;
 
 pub use kinematics::{fk, ik};
 pub use plan::{

@@ -67,13 +67,16 @@ pub struct PlanSettings {
     pub wait: Duration,
     /// The planning deadline per query.
     pub timeout: Duration,
+    /// The trajectory asked for, if any.
+    pub trajectory: Option<super::trajectory::TrajectoryAsk>,
 }
 
 /// Validates plan options.
 ///
 /// # Errors
 /// `limit_exceeded` for `options.wait_ms` or `options.timeout_ms` over the service's
-/// bounds, `invalid_params` for a `step` outside `[MIN_STEP, 2 pi]`.
+/// bounds, `invalid_params` for a `step` outside `[MIN_STEP, 2 pi]` and for the
+/// scalars of `options.trajectory` ([`super::trajectory::ask`]).
 pub fn plan_options(o: &wire::PlanOptions, limits: &Limits) -> Result<PlanSettings, Error> {
     let wait_ms = within(
         "options.wait_ms",
@@ -112,6 +115,7 @@ pub fn plan_options(o: &wire::PlanOptions, limits: &Limits) -> Result<PlanSettin
         options,
         wait: Duration::from_millis(wait_ms),
         timeout: Duration::from_millis(timeout_ms),
+        trajectory: super::trajectory::ask(&o.trajectory)?,
     })
 }
 
@@ -176,6 +180,7 @@ pub fn outcome(o: &PlanOutcome, timeout: Duration) -> Result<wire::QueryResult, 
             status: wire::PlanStatus::Found,
             method: method(*m),
             path: Some(path(p)),
+            trajectory: None,
             timing_us,
             detail: None,
         }),
@@ -183,6 +188,7 @@ pub fn outcome(o: &PlanOutcome, timeout: Duration) -> Result<wire::QueryResult, 
             status: wire::PlanStatus::NoPath,
             method: method(*tried),
             path: None,
+            trajectory: None,
             timing_us,
             detail: Some(if o.stats.timed_out {
                 format!(

@@ -7,7 +7,7 @@
 //!
 //! Where it runs depends on what it may cost:
 //! - **Inline, on the runtime**: the first part of a table-path query (`optimize: false`,
-//!   both endpoints joint vectors): endpoint checks, the table look-up, at most one
+//!   both endpoints joint vectors, no trajectory asked for): endpoint checks, the table look-up, at most one
 //!   certified connection per candidate node and the direct motion. That is tens of
 //!   microseconds, and bounded; [`INLINE_BUDGET`] bounds it in time as well (past it, the
 //!   query starts again on the pool). A hand-off to a blocking thread and back would cost
@@ -15,7 +15,8 @@
 //! - **On the bounded blocking pool**: everything whose cost is not small or not bounded
 //!   by the request itself: the local planner when the roadmap and the direct motion give
 //!   nothing (it continues from the inline part's state), Cartesian endpoints (IK over a
-//!   grid of approach angles), optimised plans (post-processing) and batches.
+//!   grid of approach angles), optimised plans (post-processing), trajectories (timing
+//!   the path and certifying its blends, after the plan in the same task) and batches.
 //!
 //! Both give the same answers ([`Prepared::plan_first`] is the first part of
 //! [`Prepared::plan`]).
@@ -25,9 +26,10 @@ use std::time::{Duration, Instant};
 
 use armplan_api::{
     BatchItem, BatchRequest, BatchResponse, InvalidQuery, InvalidStatus, PlanRequest, PlanResponse,
-    ProblemCode,
+    ProblemCode, QueryResult,
 };
-use armplan_core::planner::{Endpoint, FirstPart, PlanOutcome, Prepared};
+use armplan_core::planner::{Endpoint, FirstPart, PlanOutcome, Prepared, Timed, time_path};
+use armplan_core::robot::Robot;
 use armplan_core::termination::Termination;
 use axum::extract::State;
 
@@ -55,13 +57,23 @@ pub(super) async fn plan(
     let cancel = CancelOnDrop::new();
     let flag = cancel.flag();
     let (options, timeout) = (settings.options, settings.timeout);
-    let inline = !options.optimize
+    let traj = match &settings.trajectory {
+        Some(ask) => Some((
+            ask.clone(),
+            convert::trajectory::limits(ask, prepared.scene().robot())?,
+        )),
+        None => None,
+    };
+    // A trajectory is computed on the pool, with the plan.
+    let inline = traj.is_none()
+        && !options.optimize
         && matches!(start, Endpoint::Joints(_))
         && matches!(goal, Endpoint::Joints(_));
-    let outcome = if inline {
+    let robot = prepared.scene().robot().clone();
+    let (outcome, timed) = if inline {
         let term = Termination::after(timeout).with_cancel(flag.clone());
         let budget = term.clone().with_deadline(started + INLINE_BUDGET);
-        match prepared.plan_first(&start, &goal, &options, &term, &budget) {
+        let outcome = match prepared.plan_first(&start, &goal, &options, &term, &budget) {
             FirstPart::Done(outcome) => outcome,
             FirstPart::Rest(rest) => {
                 // The deadline keeps counting from the start of the inline part.
@@ -78,31 +90,85 @@ pub(super) async fn plan(
                 })
                 .await?
             }
-        }
+        };
+        (outcome, None)
     } else {
+        let wanted = traj.clone();
         on_pool(&state, timeout, flag, move |term| {
-            prepared.plan(&start, &goal, &options, term)
+            let outcome = prepared.plan(&start, &goal, &options, term);
+            let timed = wanted.and_then(|(ask, limits)| time(&prepared, &outcome, &ask, &limits));
+            (outcome, timed)
         })
         .await?
     };
     let result = convert::outcome(&outcome, timeout);
     state.record_plan(&result, &outcome);
     let mut result = result?;
+    attach(&mut result, timed, &robot, traj.as_ref())?;
     result.timing_us.close(started.elapsed().as_micros() as u64);
     drop(cancel);
     Ok(Json(PlanResponse::new(id, cache, result)))
 }
 
+/// The trajectory asked for, with its limits.
+type Wanted = (convert::trajectory::TrajectoryAsk, (Vec<f64>, Vec<f64>));
+/// A path's timing (or the problem with it) and what it took (us).
+type TimedPath = (std::result::Result<Timed, Error>, f64);
+
+/// Times the path of `outcome` (none without a path), certifying its blends.
+fn time(
+    prepared: &Prepared,
+    outcome: &PlanOutcome,
+    ask: &convert::trajectory::TrajectoryAsk,
+    limits: &(Vec<f64>, Vec<f64>),
+) -> Option<TimedPath> {
+    let path = outcome.path()?;
+    let started = Instant::now();
+    let waypoints: Vec<Vec<f64>> = (0..path.len()).map(|i| path.waypoint(i).to_vec()).collect();
+    if let Err(e) = convert::trajectory::plausible(&waypoints, &limits.0, ask.options.dt) {
+        return Some((Err(e), 0.0));
+    }
+    let timed = time_path(
+        prepared.checker(),
+        &waypoints,
+        &limits.0,
+        &limits.1,
+        &ask.options,
+    );
+    let timed = timed.map_err(|e| convert::trajectory::error(&e));
+    Some((timed, started.elapsed().as_secs_f64() * 1e6))
+}
+
+/// Puts the trajectory (when one was made) into `result`, with its time.
+///
+/// # Errors
+/// The problem with timing the path ([`convert::trajectory::error`]).
+fn attach(
+    result: &mut QueryResult,
+    timed: Option<TimedPath>,
+    robot: &Robot,
+    wanted: Option<&Wanted>,
+) -> Result<()> {
+    if let (Some((timed, us)), Some((_, limits))) = (timed, wanted) {
+        let timed = timed?;
+        convert::trajectory::within_points(&timed)?;
+        result.trajectory = Some(convert::trajectory::timed(&timed, robot, limits));
+        result.timing_us.trajectory = us.round() as u64;
+    }
+    Ok(())
+}
+
 /// `work` on the plan pool, under `timeout` (and the request's cancel `flag`) from when
 /// it starts there: the whole query, or the rest of one begun inline.
-async fn on_pool<F>(
+async fn on_pool<F, T>(
     state: &AppState,
     timeout: Duration,
     flag: Arc<std::sync::atomic::AtomicBool>,
     work: F,
-) -> Result<PlanOutcome>
+) -> Result<T>
 where
-    F: FnOnce(&Termination) -> PlanOutcome + Send + 'static,
+    F: FnOnce(&Termination) -> T + Send + 'static,
+    T: Send + 'static,
 {
     state
         .plans()
@@ -144,6 +210,13 @@ pub(super) async fn batch(
     let cancel = CancelOnDrop::new();
     let flag = cancel.flag();
     let (options, timeout) = (settings.options, settings.timeout);
+    let traj = match &settings.trajectory {
+        Some(ask) => Some((
+            ask.clone(),
+            convert::trajectory::limits(ask, prepared.scene().robot())?,
+        )),
+        None => None,
+    };
     let run_state = state.clone();
     let results = state
         .plans()
@@ -159,9 +232,15 @@ pub(super) async fn batch(
                     let started = Instant::now();
                     let term = Termination::after(timeout).with_cancel(flag.clone());
                     let outcome = prepared.plan(start, goal, &options, &term);
+                    let timed = traj
+                        .as_ref()
+                        .and_then(|(ask, limits)| time(&prepared, &outcome, ask, limits));
                     let result = convert::outcome(&outcome, timeout);
                     run_state.record_plan(&result, &outcome);
-                    match result {
+                    let robot = prepared.scene().robot();
+                    match result
+                        .and_then(|mut r| attach(&mut r, timed, robot, traj.as_ref()).map(|()| r))
+                    {
                         Ok(mut r) => {
                             r.timing_us.close(started.elapsed().as_micros() as u64);
                             BatchItem::Plan(r)

@@ -18,4 +18,5 @@ mod limits;
 mod regression;
 mod robot_model;
 mod routes;
+mod trajectory;
 mod urdf;

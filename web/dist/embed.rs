@@ -2,9 +2,9 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
-        "assets/index-BLyYKzsQ.js",
-        "\"bf63caa46f7754c3187bad3ac1830bc0\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-BLyYKzsQ.js")),
+        "assets/index-B0QOrnSr.js",
+        "\"4df61b934324c10cd4cf191fd98174ef\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-B0QOrnSr.js")),
     ),
     (
         "assets/index-COyN0fGY.css",
@@ -13,7 +13,7 @@
     ),
     (
         "index.html",
-        "\"64327c8a1c6cc4956f5ef3bc72b085a8\"",
+        "\"0acbddf00bb44363c2068ee8cec22553\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]

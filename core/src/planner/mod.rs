@@ -13,9 +13,11 @@ mod outcome;
 mod refine;
 mod rrt;
 mod staging;
+mod timed;
 
 pub use outcome::{EndpointError, Method, Path, PlanOutcome, PlanStats, PlanStatus, Timing};
 pub use staging::{FirstPart, PlanRest};
+pub use timed::{DEVIATION_RETRIES, MAX_ARC_DEPTH, Timed, TimedError, time_path};
 
 use std::sync::Arc;
 
