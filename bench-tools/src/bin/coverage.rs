@@ -12,7 +12,10 @@
 //! with an N-iteration local planner, to tell hard pairs from unsolvable ones;
 //! `--table-repeat N` plans each table-path query N times, for profiles of it;
 //! `--export-no-path DIR` writes every `no_path` pair of the URDF scenes as a
-//! `bench/mbm/` problem file, for `bench/mbm/run_ompl.py --problems DIR --time-limit 5`).
+//! `bench/mbm/` problem file, for `bench/mbm/run_ompl.py --problems DIR --time-limit 5`;
+//! `--trajectory` times every optimised path found (1 rad/s, 2 rad/s^2, default blend)
+//! with its blends certified, and reports that time, how often a blend had to shrink and
+//! how often timing failed).
 //!
 //! Scenes: `paper` (the paper's arm and box), `ur5-dh` (the UR5 DH example scene of
 //! `api/examples/scene-ur5.json`), `ur5` and `panda` (the URDF presets in a seeded
@@ -24,12 +27,13 @@
 
 use armplan_core::collision::CollisionChecker;
 use armplan_core::math::Real;
-use armplan_core::planner::{Endpoint, Method, PlanOptions, PlanStatus, Prepared};
+use armplan_core::planner::{Endpoint, Method, PlanOptions, PlanStatus, Prepared, time_path};
 use armplan_core::roadmap::RoadmapParams;
 use armplan_core::robot::{self, Convention, Joint, Robot};
 use armplan_core::sampling;
 use armplan_core::scene::{self, Obstacle, Scene};
 use armplan_core::termination::Termination;
+use armplan_core::trajectory::TrajectoryOptions;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::json;
@@ -38,7 +42,7 @@ use std::time::Instant;
 
 type Error = Box<dyn std::error::Error>;
 
-const USAGE: &str = "usage: coverage SCENE... [--pairs N] [--seed S] [--recheck-iterations N] [--neighbours K] [--table-repeat N] [--export-no-path DIR]  (scenes: paper ur5-dh ur5 panda)";
+const USAGE: &str = "usage: coverage SCENE... [--pairs N] [--seed S] [--recheck-iterations N] [--neighbours K] [--table-repeat N] [--export-no-path DIR] [--trajectory]  (scenes: paper ur5-dh ur5 panda)";
 
 fn main() -> Result<(), Error> {
     let mut names = Vec::new();
@@ -46,6 +50,7 @@ fn main() -> Result<(), Error> {
     let mut neighbours = PlanOptions::default().neighbours;
     let mut repeat = 1usize;
     let mut export: Option<std::path::PathBuf> = None;
+    let mut timed = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -55,6 +60,7 @@ fn main() -> Result<(), Error> {
             "--neighbours" => neighbours = args.next().ok_or(USAGE)?.parse()?,
             "--table-repeat" => repeat = args.next().ok_or(USAGE)?.parse()?,
             "--export-no-path" => export = Some(args.next().ok_or(USAGE)?.into()),
+            "--trajectory" => timed = true,
             _ if a.starts_with("--") => return Err(USAGE.into()),
             _ => names.push(a),
         }
@@ -77,6 +83,8 @@ fn main() -> Result<(), Error> {
             ..full.clone()
         };
         let mut local_us = Vec::new();
+        let (mut traj_us, mut traj_waypoints) = (Vec::new(), Vec::new());
+        let (mut traj_reduced, mut traj_failed) = (0usize, 0usize);
         let (mut table_checks, mut table_pairs) = (Vec::new(), Vec::new());
         let (mut table_connect, mut table_table) = (Vec::new(), Vec::new());
         let mut counts = [0usize; 4];
@@ -110,6 +118,29 @@ fn main() -> Result<(), Error> {
                 hard_counts[slot] += 1;
             }
             full_us.push(out.timing.total);
+            if let (true, Some(path)) = (timed, out.path()) {
+                let w: Vec<Vec<Real>> =
+                    (0..path.len()).map(|i| path.waypoint(i).to_vec()).collect();
+                let dof = w[0].len();
+                let t = Instant::now();
+                let r = time_path(
+                    prep.checker(),
+                    &w,
+                    &vec![1.0; dof],
+                    &vec![2.0; dof],
+                    &TrajectoryOptions::default(),
+                );
+                traj_us.push(t.elapsed().as_secs_f64() * 1e6);
+                match r {
+                    Ok(r) => {
+                        traj_waypoints.push(w.len() as f64);
+                        traj_reduced += usize::from(
+                            r.max_deviation < TrajectoryOptions::default().max_deviation,
+                        );
+                    }
+                    Err(_) => traj_failed += 1,
+                }
+            }
             if slot >= 2 {
                 local_us.push(out.timing.local);
             }
@@ -160,6 +191,7 @@ fn main() -> Result<(), Error> {
                 "table_path_stage_us": {"connect_median": quantile(&mut table_connect, 0.5), "table_median": quantile(&mut table_table, 0.5)},
                 "table_path_us": {"median": quantile(&mut table_us, 0.5), "p99": quantile(&mut table_us, 0.99)},
                 "local_planner_us": {"median": quantile(&mut local_us, 0.5), "p99": quantile(&mut local_us, 0.99), "mean": local_us.iter().sum::<f64>() / local_us.len().max(1) as f64},
+                "trajectory": {"timed": traj_us.len(), "median_us": quantile(&mut traj_us, 0.5), "p99_us": quantile(&mut traj_us, 0.99), "median_waypoints": quantile(&mut traj_waypoints, 0.5), "deviation_reduced": traj_reduced, "failed": traj_failed},
                 "optimised_us": {"median": quantile(&mut full_us, 0.5), "p99": quantile(&mut full_us, 0.99)},
             })
         );
