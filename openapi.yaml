@@ -1716,6 +1716,39 @@ paths:
         '503': {$ref: '#/components/responses/Unavailable'}
         '500': {$ref: '#/components/responses/Internal'}
 
+  /v1/trajectory:
+    post:
+      tags: [planning]
+      operationId: timeTrajectory
+      summary: Time a given path on a scene, without planning.
+      description: |
+        Times `waypoints` (joint vectors in the robot's order) like `options.trajectory`
+        times a plan's path: time-optimal with the corners blended, from rest to rest,
+        within the velocity and acceleration limits at every instant. The scene (by id, or
+        inline: prepared like a plan's) is what the path is certified against: every
+        waypoint must be within the limits and collision-free (`422 path_invalid` naming
+        `waypoints[i]` or `waypoints[i][j]`), every straight motion between consecutive
+        waypoints certified, and every blend certified (made smaller, down to stopping at
+        its corner, where it cannot be). At most 10,000 waypoints.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/TrajectoryRequest'}
+      responses:
+        '200':
+          description: The timed trajectory.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/TrajectoryResponse'}
+        '400': {$ref: '#/components/responses/MalformedJson'}
+        '404': {$ref: '#/components/responses/UnknownScene'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
+        '413': {$ref: '#/components/responses/BodyTooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/ValidationFailed'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+        '500': {$ref: '#/components/responses/Internal'}
   /v1/fk:
     post:
       tags: [kinematics]
@@ -3001,6 +3034,36 @@ components:
         velocities: {type: array, items: {type: number}}
         accelerations: {type: array, items: {type: number}}
         time_from_start: {type: number, minimum: 0}
+    TrajectoryRequest:
+      description: A path to time on a scene; exactly one of `scene_id` and `scene`.
+      type: object
+      additionalProperties: false
+      required: [waypoints]
+      properties:
+        scene_id: {$ref: '#/components/schemas/SceneId'}
+        scene: {$ref: '#/components/schemas/Scene'}
+        waypoints:
+          description: Joint vectors (the robot's joint order), at least one, at most 10,000.
+          type: array
+          minItems: 1
+          items: {$ref: '#/components/schemas/JointVector'}
+        trajectory: {$ref: '#/components/schemas/TrajectorySettings'}
+        wait_ms:
+          description: How long to wait for the scene's build (ms), as a plan's `options.wait_ms`.
+          type: integer
+          minimum: 0
+          default: 30000
+      oneOf:
+        - required: [scene_id]
+        - required: [scene]
+    TrajectoryResponse:
+      type: object
+      required: [scene_id, cache, trajectory, timing_us]
+      properties:
+        scene_id: {$ref: '#/components/schemas/SceneId'}
+        cache: {$ref: '#/components/schemas/CacheOutcome'}
+        trajectory: {$ref: '#/components/schemas/TimedTrajectory'}
+        timing_us: {type: integer, minimum: 0, description: 'Timing the path and certifying it (microseconds).'}
     PlanResponse:
       description: The answer to a query; `path` when `status` is `found`.
       type: object
@@ -3236,7 +3299,8 @@ components:
         `not_found`; 405 `method_not_allowed`; 408 `request_timeout`; 413 `body_too_large`; 415
         `unsupported_media_type`; 422 `invalid_request`, `invalid_scene`, `invalid_robot`,
         `invalid_obstacle`, `invalid_params`, `invalid_joints`, `invalid_position`,
-        `start_invalid`, `goal_invalid`, `unreachable`, `scene_failed`, `limit_exceeded`;
+        `start_invalid`, `goal_invalid`, `unreachable`, `path_invalid`, `scene_failed`,
+        `limit_exceeded`;
         500 `internal`; 503 `overloaded`, `build_timeout`.
       type: string
       enum:
@@ -3254,6 +3318,7 @@ components:
         - start_invalid
         - goal_invalid
         - unreachable
+        - path_invalid
         - unknown_scene
         - scene_failed
         - limit_exceeded

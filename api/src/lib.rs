@@ -49,7 +49,7 @@ pub use plan::{
     BatchItem, BatchRequest, BatchResponse, CacheOutcome, Endpoint, InvalidQuery, InvalidStatus,
     JointLimits, PlanMethod, PlanOptions, PlanRequest, PlanResponse, PlanStatus, PlanTiming,
     PlannedPath, Pose, PoseTolerance, Query, QueryResult, TimedTrajectory, TrajectoryOption,
-    TrajectoryPoint, TrajectorySettings, Waypoint,
+    TrajectoryPoint, TrajectoryRequest, TrajectoryResponse, TrajectorySettings, Waypoint,
 };
 pub use problem::{PROBLEM_CONTENT_TYPE, Problem, ProblemCode};
 pub use robot::{JointKind, ModelGeometry, ModelLink, ModelShape, RobotModel};

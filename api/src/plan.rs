@@ -548,3 +548,38 @@ pub enum InvalidStatus {
     #[default]
     Invalid,
 }
+
+/// `POST /v1/trajectory`: times a given path on a scene, `{"scene_id" | "scene",
+/// "waypoints", "trajectory"?, "wait_ms"?}`. Exactly one of `scene_id` and `scene`.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryRequest {
+    /// A known scene's id.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene_id: Option<String>,
+    /// The scene inline (prepared like a plan's inline scene).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene: Option<Scene>,
+    /// The path: joint vectors (the robot's joint order), at least one; the straight
+    /// motions between consecutive ones must be collision-free.
+    pub waypoints: Vec<Vec<f64>>,
+    /// Settings of the trajectory; defaults when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<TrajectorySettings>,
+    /// How long to wait for the scene's build (milliseconds), as a plan's `wait_ms`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wait_ms: Option<u64>,
+}
+
+/// Answer of `POST /v1/trajectory`.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct TrajectoryResponse {
+    /// The scene's canonical hash.
+    pub scene_id: String,
+    /// Where the prepared scene came from.
+    pub cache: CacheOutcome,
+    /// The timed trajectory.
+    pub trajectory: TimedTrajectory,
+    /// Timing the path and certifying it (microseconds).
+    pub timing_us: u64,
+}

@@ -104,6 +104,9 @@ pub enum ProblemCode {
     GoalInvalid,
     /// 422: a start or goal position has no collision-free IK solution within the limits.
     Unreachable,
+    /// 422: a given path (`POST /v1/trajectory`) has a waypoint out of limits or in
+    /// collision, or a motion between two waypoints that is not collision-free.
+    PathInvalid,
     /// 404: no scene with this `scene_id` is known (in memory or in the store).
     UnknownScene,
     /// 422: the scene's build failed, e.g. no collision-free samples could be drawn.
@@ -126,7 +129,7 @@ pub enum ProblemCode {
 
 impl ProblemCode {
     /// Every code, in declaration order.
-    pub const ALL: [ProblemCode; 22] = [
+    pub const ALL: [ProblemCode; 23] = [
         Self::MalformedJson,
         Self::InvalidRequest,
         Self::UnsupportedMediaType,
@@ -141,6 +144,7 @@ impl ProblemCode {
         Self::StartInvalid,
         Self::GoalInvalid,
         Self::Unreachable,
+        Self::PathInvalid,
         Self::UnknownScene,
         Self::SceneFailed,
         Self::LimitExceeded,
@@ -168,6 +172,7 @@ impl ProblemCode {
             Self::StartInvalid => "start_invalid",
             Self::GoalInvalid => "goal_invalid",
             Self::Unreachable => "unreachable",
+            Self::PathInvalid => "path_invalid",
             Self::UnknownScene => "unknown_scene",
             Self::SceneFailed => "scene_failed",
             Self::LimitExceeded => "limit_exceeded",
@@ -198,6 +203,7 @@ impl ProblemCode {
             | Self::StartInvalid
             | Self::GoalInvalid
             | Self::Unreachable
+            | Self::PathInvalid
             | Self::SceneFailed
             | Self::LimitExceeded => 422,
             Self::Internal => 500,
@@ -222,6 +228,7 @@ impl ProblemCode {
             Self::StartInvalid => "Start configuration invalid",
             Self::GoalInvalid => "Goal configuration invalid",
             Self::Unreachable => "Position unreachable",
+            Self::PathInvalid => "Path invalid",
             Self::UnknownScene => "Unknown scene",
             Self::SceneFailed => "Scene build failed",
             Self::LimitExceeded => "Limit exceeded",

@@ -14,6 +14,9 @@ use crate::error::Error;
 /// against the robot by [`limits`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrajectoryAsk {
+    /// Where the settings sit in the request (`options.trajectory`, `trajectory`): the
+    /// prefix of every field a refusal names.
+    pub at: &'static str,
     /// Sampling step and blend deviation.
     pub options: TrajectoryOptions,
     /// Per-joint overrides, as given.
@@ -26,14 +29,11 @@ pub struct TrajectoryAsk {
     pub acceleration_scale: f64,
 }
 
-const FIELD: &str = "options.trajectory";
+/// Where a plan request's trajectory settings sit.
+pub const PLAN_FIELD: &str = "options.trajectory";
 
-fn invalid(field: &str, detail: String) -> Error {
-    Error::field(
-        ProblemCode::InvalidParams,
-        format!("{FIELD}.{field}"),
-        detail,
-    )
+fn invalid_at(at: &str, field: &str, detail: String) -> Error {
+    Error::field(ProblemCode::InvalidParams, format!("{at}.{field}"), detail)
 }
 
 /// Validates `options.trajectory`: `None` for absent or `false`.
@@ -48,6 +48,19 @@ pub fn ask(o: &Option<wire::TrajectoryOption>) -> Result<Option<TrajectoryAsk>, 
         Some(wire::TrajectoryOption::Flag(true)) => wire::TrajectorySettings::default(),
         Some(wire::TrajectoryOption::Settings(s)) => s.clone(),
     };
+    settings_at(PLAN_FIELD, &settings).map(Some)
+}
+
+/// Validates trajectory `settings` found at `at` in the request (as [`ask`]).
+///
+/// # Errors
+/// As [`ask`], fields under `at`.
+pub fn settings_at(
+    at: &'static str,
+    settings: &wire::TrajectorySettings,
+) -> Result<TrajectoryAsk, Error> {
+    let settings = settings.clone();
+    let invalid = |field: &str, detail: String| invalid_at(at, field, detail);
     let mut options = TrajectoryOptions::default();
     if let Some(dt) = settings.dt {
         let (low, high) = (core::trajectory::MIN_DT, core::trajectory::MAX_DT);
@@ -85,13 +98,14 @@ pub fn ask(o: &Option<wire::TrajectoryOption>) -> Result<Option<TrajectoryAsk>, 
                 .to_owned(),
         ));
     }
-    Ok(Some(TrajectoryAsk {
+    Ok(TrajectoryAsk {
+        at,
         options,
         velocity: limits.velocity,
         acceleration: limits.acceleration,
         velocity_scale: scale("velocity_scale", settings.velocity_scale)?,
         acceleration_scale: scale("acceleration_scale", settings.acceleration_scale)?,
-    }))
+    })
 }
 
 /// The velocity and acceleration limits for `robot`: the request's, else the robot's
@@ -102,6 +116,7 @@ pub fn ask(o: &Option<wire::TrajectoryOption>) -> Result<Option<TrajectoryAsk>, 
 /// `invalid_params` naming `options.trajectory.limits.velocity` (wrong length) or
 /// `...velocity[i]` (not a finite number `> 0`), likewise for `acceleration`.
 pub fn limits(ask: &TrajectoryAsk, robot: &Robot) -> Result<(Vec<f64>, Vec<f64>), Error> {
+    let invalid = |field: &str, detail: String| invalid_at(ask.at, field, detail);
     let dof = robot.dof();
     let urdf: Vec<Option<f64>> = match robot.urdf() {
         Some(u) => u.joints().iter().map(|j| j.velocity).collect(),
@@ -162,11 +177,11 @@ pub const MAX_POINTS: f64 = 100_000.0;
 ///
 /// # Errors
 /// `limit_exceeded` naming `options.trajectory.dt`.
-pub fn within_points(t: &Timed) -> Result<(), Error> {
+pub fn within_points(at: &str, t: &Timed) -> Result<(), Error> {
     let points = t.trajectory.duration() / t.trajectory.dt();
     if points > MAX_POINTS {
         return Err(Error::limit(
-            format!("{FIELD}.dt"),
+            format!("{at}.dt"),
             format!(
                 "the trajectory lasts {} s: {} points at dt = {} s; this service answers at                  most {MAX_POINTS} points (use a larger dt)",
                 Short(t.trajectory.duration()),
@@ -186,7 +201,7 @@ pub fn within_points(t: &Timed) -> Result<(), Error> {
 ///
 /// # Errors
 /// `limit_exceeded` naming `options.trajectory.dt`.
-pub fn plausible(waypoints: &[Vec<f64>], velocity: &[f64], dt: f64) -> Result<(), Error> {
+pub fn plausible(at: &str, waypoints: &[Vec<f64>], velocity: &[f64], dt: f64) -> Result<(), Error> {
     let (Some(first), Some(last)) = (waypoints.first(), waypoints.last()) else {
         return Ok(());
     };
@@ -198,7 +213,7 @@ pub fn plausible(waypoints: &[Vec<f64>], velocity: &[f64], dt: f64) -> Result<()
         .fold(0.0, f64::max);
     if lower / dt > MAX_POINTS {
         return Err(Error::limit(
-            format!("{FIELD}.dt"),
+            format!("{at}.dt"),
             format!(
                 "the trajectory lasts at least {} s: over {MAX_POINTS} points at dt = {} s                  (use a larger dt or higher limits)",
                 Short(lower),
@@ -235,16 +250,19 @@ pub fn timed(t: &Timed, robot: &Robot, limits: &(Vec<f64>, Vec<f64>)) -> wire::T
 
 /// The problem with timing a planned path.
 ///
-/// A path the planner returned is certified, so [`TimedError::NotFree`] is an internal
-/// fault; the parameterisation's own refusals (too many samples for `dt`) name the field.
-pub fn error(e: &TimedError) -> Error {
+/// For a planned path (settings at [`PLAN_FIELD`]) [`TimedError::NotFree`] is an internal
+/// fault (the path was certified); for a given path it is `path_invalid` naming the
+/// waypoint. The parameterisation's own refusals (too many samples for `dt`) name the
+/// field under `at`.
+pub fn error(at: &str, e: &TimedError) -> Error {
+    let invalid = |field: &str, detail: String| invalid_at(at, field, detail);
     match e {
         TimedError::Trajectory(TrajectoryError::TooManySamples { .. }) => {
             invalid("dt", format!("{e}; use a larger dt"))
         }
         TimedError::Trajectory(t @ TrajectoryError::Integration { .. }) => Error::field(
             ProblemCode::InvalidParams,
-            FIELD,
+            at,
             format!("{t}; try a larger dt, higher limits or a smaller max_deviation"),
         ),
         TimedError::Trajectory(t) => match t.field() {
@@ -254,6 +272,11 @@ pub fn error(e: &TimedError) -> Error {
             Some(f) if f == "dt" || f == "max_deviation" => invalid(&f, t.to_string()),
             _ => Error::internal(format!("timing a planned path failed: {t}")),
         },
+        TimedError::NotFree { index } if at != PLAN_FIELD => Error::field(
+            ProblemCode::PathInvalid,
+            format!("waypoints[{index}]"),
+            format!("{e} (certified check, link radii and margin included)"),
+        ),
         TimedError::NotFree { .. } => {
             Error::internal(format!("a planned path failed its trajectory check: {e}"))
         }

@@ -9,6 +9,7 @@ mod kinematics;
 mod metrics;
 mod plan;
 mod scenes;
+mod trajectory;
 pub mod web;
 
 use armplan_api::ProblemCode;
@@ -32,6 +33,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("GET", "/v1/scenes/{scene_id}/robot"),
     ("POST", "/v1/plan"),
     ("POST", "/v1/plan/batch"),
+    ("POST", "/v1/trajectory"),
     ("POST", "/v1/fk"),
     ("POST", "/v1/ik"),
     ("GET", "/healthz"),
@@ -53,6 +55,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/scenes/{scene_id}/robot", get(scenes::robot))
         .route("/v1/plan", post(plan::plan))
         .route("/v1/plan/batch", post(plan::batch))
+        .route("/v1/trajectory", post(trajectory::trajectory))
         .route("/v1/fk", post(kinematics::fk))
         .route("/v1/ik", post(kinematics::ik))
         .route("/healthz", get(health::healthz))

@@ -125,7 +125,7 @@ fn time(
     let path = outcome.path()?;
     let started = Instant::now();
     let waypoints: Vec<Vec<f64>> = (0..path.len()).map(|i| path.waypoint(i).to_vec()).collect();
-    if let Err(e) = convert::trajectory::plausible(&waypoints, &limits.0, ask.options.dt) {
+    if let Err(e) = convert::trajectory::plausible(ask.at, &waypoints, &limits.0, ask.options.dt) {
         return Some((Err(e), 0.0));
     }
     let timed = time_path(
@@ -135,7 +135,7 @@ fn time(
         &limits.1,
         &ask.options,
     );
-    let timed = timed.map_err(|e| convert::trajectory::error(&e));
+    let timed = timed.map_err(|e| convert::trajectory::error(ask.at, &e));
     Some((timed, started.elapsed().as_secs_f64() * 1e6))
 }
 
@@ -151,7 +151,7 @@ fn attach(
 ) -> Result<()> {
     if let (Some((timed, us)), Some((_, limits))) = (timed, wanted) {
         let timed = timed?;
-        convert::trajectory::within_points(&timed)?;
+        convert::trajectory::within_points(convert::trajectory::PLAN_FIELD, &timed)?;
         result.trajectory = Some(convert::trajectory::timed(&timed, robot, limits));
         result.timing_us.trajectory = us.round() as u64;
     }

@@ -195,3 +195,109 @@ async fn bad_trajectory_settings_are_typed_errors() {
     let got = call(&app, "POST", "/v1/plan", Some(&body)).await;
     assert_eq!(got.status, 422, "{}", got.body);
 }
+
+/// `POST /v1/trajectory` times a path given by the client: the path a plan returned
+/// gives a trajectory that honours its limits and passes the oracle; a path through the
+/// box, a waypoint out of limits or in collision, and a wrong length are typed refusals
+/// naming the waypoint.
+#[tokio::test]
+async fn given_paths_are_timed_and_certified_or_refused_by_waypoint() {
+    let (app, _state) = service(config(None));
+    let scene = paper(SMALL);
+    let planned = call(
+        &app,
+        "POST",
+        "/v1/plan",
+        Some(&plan_body(&scene, &paper_start(), &paper_goal())),
+    )
+    .await;
+    assert_eq!(planned.status, 200, "{}", planned.body);
+    let waypoints: Vec<Value> = planned.body["path"]["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["joints"].clone())
+        .collect();
+    let id = planned.body["scene_id"].clone();
+    let body = json!({"scene_id": id, "waypoints": waypoints,
+                      "trajectory": {"limits": {"acceleration": [1, 1, 1, 1, 1]}}});
+    let got = call(&app, "POST", "/v1/trajectory", Some(&body)).await;
+    assert_eq!(got.status, 200, "{}", got.body);
+    assert_eq!(got.body["cache"], "hit");
+    assert_eq!(
+        vec_of(&got.body["trajectory"]["acceleration_limits"]),
+        vec![1.0; 5]
+    );
+    let answer = json!({"path": planned.body["path"], "trajectory": got.body["trajectory"]});
+    check_trajectory(&scene, &answer);
+    // One waypoint: at rest, zero duration.
+    let one = json!({"scene_id": id, "waypoints": [paper_start()["joints"]]});
+    let got = call(&app, "POST", "/v1/trajectory", Some(&one)).await;
+    assert_eq!(got.status, 200, "{}", got.body);
+    assert_eq!(got.body["trajectory"]["duration"].as_f64(), Some(0.0));
+
+    // The straight motion from the paper's start to its goal passes through the box.
+    let through = json!({"scene_id": id,
+                         "waypoints": [paper_start()["joints"], paper_goal()["joints"]]});
+    let got = call(&app, "POST", "/v1/trajectory", Some(&through)).await;
+    assert_eq!(got.status, 422, "{}", got.body);
+    assert_eq!(
+        (got.code(), got.field()),
+        ("path_invalid", "waypoints[0]"),
+        "{}",
+        got.body
+    );
+    let cases = [
+        (
+            json!([paper_start()["joints"], [0.0, 9.0, 0.0, 0.0, 0.0]]),
+            "path_invalid",
+            "waypoints[1][1]",
+        ),
+        (
+            json!([paper_start()["joints"], [0.0, 1.0]]),
+            "invalid_joints",
+            "waypoints[1]",
+        ),
+        (json!([]), "invalid_request", "waypoints"),
+        // A configuration within the limits that the oracle finds in collision.
+        (
+            json!([paper_start()["joints"], colliding(&scene)]),
+            "path_invalid",
+            "waypoints[1]",
+        ),
+    ];
+    for (w, code, field) in cases {
+        let body = json!({"scene_id": id, "waypoints": w});
+        let got = call(&app, "POST", "/v1/trajectory", Some(&body)).await;
+        assert_eq!(got.status, 422, "{w}: {}", got.body);
+        assert_eq!(
+            (got.code(), got.field()),
+            (code, field),
+            "{w}: {}",
+            got.body
+        );
+    }
+    let bad = json!({"scene_id": id, "waypoints": waypoints, "trajectory": {"dt": 2}});
+    let got = call(&app, "POST", "/v1/trajectory", Some(&bad)).await;
+    assert_eq!(
+        (got.code(), got.field()),
+        ("invalid_params", "trajectory.dt"),
+        "{}",
+        got.body
+    );
+}
+
+/// A configuration of the paper arm within its limits that the oracle finds in collision
+/// (a seeded scan of the base and shoulder joints).
+fn colliding(scene: &Value) -> Vec<f64> {
+    let oracle = Oracle::new(scene).unwrap();
+    for i in 0..64 {
+        for j in 0..16 {
+            let q = vec![-3.0 + 0.1 * i as f64, 0.2 * j as f64, -1.5, -1.0, 0.0];
+            if !oracle.config_valid(&q) {
+                return q;
+            }
+        }
+    }
+    panic!("no colliding configuration found");
+}
