@@ -270,7 +270,12 @@ pub fn error(at: &str, e: &TimedError) -> Error {
                 invalid(&format!("limits.{f}"), t.to_string())
             }
             Some(f) if f == "dt" || f == "max_deviation" => invalid(&f, t.to_string()),
-            _ => Error::internal(format!("timing a planned path failed: {t}")),
+            // A given path's waypoint the parameterisation refuses (checked against the
+            // robot's limits before, so not expected): the client's, named.
+            Some(f) if f.starts_with("waypoints") && at != PLAN_FIELD => {
+                Error::field(ProblemCode::InvalidJoints, f, t.to_string())
+            }
+            _ => Error::internal(format!("timing a path failed: {t}")),
         },
         TimedError::NotFree { index } if at != PLAN_FIELD => Error::field(
             ProblemCode::PathInvalid,
