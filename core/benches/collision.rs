@@ -4,7 +4,7 @@
 use armplan_core::collision::CollisionChecker;
 use armplan_core::math::Real;
 use armplan_core::robot::{self, Robot};
-use armplan_core::scene::{self, Obstacle};
+use armplan_core::scene;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -72,52 +72,12 @@ fn bench(c: &mut Criterion) {
     );
 }
 
-/// A table-top workcell of the MotionBenchMaker kind (metres, robot base at the origin):
-/// the table, and 14 seeded boxes and cylinders of 4-12 cm on and above it, rotated about
-/// z, within the arm's reach: 15 obstacles.
-fn workcell(seed: u64) -> Vec<Obstacle> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut out = vec![Obstacle::Box {
-        center: [0.55, 0.0, -0.02],
-        size: [0.9, 1.4, 0.04],
-        rotation: scene::IDENTITY_ROTATION,
-    }];
-    for k in 0..14 {
-        let center = [
-            rng.random_range(0.3..0.8),
-            rng.random_range(-0.6..0.6),
-            rng.random_range(0.05..0.6),
-        ];
-        let yaw: Real = rng.random_range(-3.1..3.1);
-        let rotation = [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()];
-        out.push(if k % 2 == 0 {
-            Obstacle::Box {
-                center,
-                size: [
-                    rng.random_range(0.04..0.12),
-                    rng.random_range(0.04..0.12),
-                    rng.random_range(0.04..0.12),
-                ],
-                rotation,
-            }
-        } else {
-            Obstacle::Cylinder {
-                center,
-                radius: rng.random_range(0.02..0.06),
-                height: rng.random_range(0.04..0.12),
-                rotation,
-            }
-        });
-    }
-    out
-}
-
 /// `is_valid` and `check_motion` (valid ends 0.3 rad apart in every joint) for the URDF
-/// presets in [`workcell`], self-collision included.
+/// presets in [`scene::workcell`], self-collision included.
 fn urdf_arms(c: &mut Criterion) {
     for name in ["panda", "ur5"] {
         let robot = robot::preset(name).unwrap();
-        let checker = CollisionChecker::new(robot.clone(), &workcell(7), 0.0).unwrap();
+        let checker = CollisionChecker::new(robot.clone(), &scene::workcell(7), 0.0).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let mut random = || uniform(&robot, &mut rng);
         let qs: Vec<Vec<Real>> = (0..1024).map(|_| random()).collect();
@@ -170,7 +130,7 @@ fn urdf_arms(c: &mut Criterion) {
              check_motion_0.3rad: mean evaluations per motion {:.2}",
             robot.body().shapes().len(),
             robot.body().pairs().len(),
-            workcell(7).len(),
+            scene::workcell(7).len(),
             evals as f64 / edges.len() as f64
         );
     }

@@ -34,7 +34,7 @@ use armplan_core::sampling;
 use armplan_core::scene::{self, Obstacle, Scene};
 use armplan_core::termination::Termination;
 use armplan_core::trajectory::TrajectoryOptions;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::json;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -311,48 +311,9 @@ fn scene_named(name: &str) -> Result<Scene, Error> {
         }
         "ur5" | "panda" => Scene::new(
             robot::preset(name).ok_or("no such preset")?,
-            workcell(7),
+            scene::workcell(7),
             RoadmapParams::default(),
         )?,
         _ => return Err(format!("unknown scene {name}\n{USAGE}").into()),
     })
-}
-
-/// The collision bench's table-top workcell (metres, base at the origin): the table and
-/// 14 seeded boxes and cylinders of 4-12 cm on and above it.
-fn workcell(seed: u64) -> Vec<Obstacle> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut out = vec![Obstacle::Box {
-        center: [0.55, 0.0, -0.02],
-        size: [0.9, 1.4, 0.04],
-        rotation: scene::IDENTITY_ROTATION,
-    }];
-    for k in 0..14 {
-        let center = [
-            rng.random_range(0.3..0.8),
-            rng.random_range(-0.6..0.6),
-            rng.random_range(0.05..0.6),
-        ];
-        let yaw: Real = rng.random_range(-3.1..3.1);
-        let rotation = [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()];
-        out.push(if k % 2 == 0 {
-            Obstacle::Box {
-                center,
-                size: [
-                    rng.random_range(0.04..0.12),
-                    rng.random_range(0.04..0.12),
-                    rng.random_range(0.04..0.12),
-                ],
-                rotation,
-            }
-        } else {
-            Obstacle::Cylinder {
-                center,
-                radius: rng.random_range(0.02..0.06),
-                height: rng.random_range(0.04..0.12),
-                rotation,
-            }
-        });
-    }
-    out
 }

@@ -155,6 +155,49 @@ impl Scene {
     }
 }
 
+/// A table-top workcell of the MotionBenchMaker kind (metres, robot base at the origin):
+/// the table (0.9 x 1.4 m, top at z = 0), and 14 boxes and cylinders of 4-12 cm drawn
+/// from `seed` on and above it within an arm's reach, rotated about z: 15 obstacles. The
+/// benchmark scene of the real-arm benches and the coverage tool (the same seed gives
+/// the same obstacles).
+pub fn workcell(seed: u64) -> Vec<Obstacle> {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut out = vec![Obstacle::Box {
+        center: [0.55, 0.0, -0.02],
+        size: [0.9, 1.4, 0.04],
+        rotation: IDENTITY_ROTATION,
+    }];
+    for k in 0..14 {
+        let center = [
+            rng.random_range(0.3..0.8),
+            rng.random_range(-0.6..0.6),
+            rng.random_range(0.05..0.6),
+        ];
+        let yaw: crate::math::Real = rng.random_range(-3.1..3.1);
+        let rotation = [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()];
+        out.push(if k % 2 == 0 {
+            Obstacle::Box {
+                center,
+                size: [
+                    rng.random_range(0.04..0.12),
+                    rng.random_range(0.04..0.12),
+                    rng.random_range(0.04..0.12),
+                ],
+                rotation,
+            }
+        } else {
+            Obstacle::Cylinder {
+                center,
+                radius: rng.random_range(0.02..0.06),
+                height: rng.random_range(0.04..0.12),
+                rotation,
+            }
+        });
+    }
+    out
+}
+
 /// The paper's start configuration (t5 = 0).
 pub const PAPER_START: [crate::math::Real; 5] = [1.11, 1.23, -0.13, -4.07, 0.0];
 /// The paper's goal configuration (t5 = 0).
