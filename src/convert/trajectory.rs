@@ -59,7 +59,6 @@ pub fn settings_at(
     at: &'static str,
     settings: &wire::TrajectorySettings,
 ) -> Result<TrajectoryAsk, Error> {
-    let settings = settings.clone();
     let invalid = |field: &str, detail: String| invalid_at(at, field, detail);
     let mut options = TrajectoryOptions::default();
     if let Some(dt) = settings.dt {
@@ -89,7 +88,7 @@ pub fn settings_at(
             format!("{field} must be in (0, 1], got {}", Short(v)),
         )),
     };
-    let limits = settings.limits.unwrap_or_default();
+    let limits = settings.limits.clone().unwrap_or_default();
     if limits.jerk.is_some() {
         return Err(invalid(
             "limits.jerk",
@@ -170,20 +169,22 @@ pub fn limits(ask: &TrajectoryAsk, robot: &Robot) -> Result<(Vec<f64>, Vec<f64>)
     Ok((velocity, acceleration))
 }
 
-/// The most points a trajectory answer may carry (about 10 MB of JSON for a 7-joint arm).
+/// The most points a trajectory answer may carry: about 50 MB of JSON for a 7-joint arm
+/// (a point with full-precision numbers is about 0.5 KB).
 pub const MAX_POINTS: f64 = 100_000.0;
 
 /// Checks that the answer of `t` stays within [`MAX_POINTS`] points.
 ///
 /// # Errors
-/// `limit_exceeded` naming `options.trajectory.dt`.
+/// `limit_exceeded` naming `dt` under the settings' place (`options.trajectory.dt`).
 pub fn within_points(at: &str, t: &Timed) -> Result<(), Error> {
     let points = t.trajectory.duration() / t.trajectory.dt();
     if points > MAX_POINTS {
         return Err(Error::limit(
             format!("{at}.dt"),
             format!(
-                "the trajectory lasts {} s: {} points at dt = {} s; this service answers at                  most {MAX_POINTS} points (use a larger dt)",
+                "the trajectory lasts {} s: {} points at dt = {} s; this service answers at \
+                 most {MAX_POINTS} points (use a larger dt)",
                 Short(t.trajectory.duration()),
                 Short(points),
                 Short(t.trajectory.dt())
@@ -200,7 +201,7 @@ pub fn within_points(at: &str, t: &Timed) -> Result<(), Error> {
 /// timing, within the integration's own step cap.
 ///
 /// # Errors
-/// `limit_exceeded` naming `options.trajectory.dt`.
+/// `limit_exceeded` naming `dt` under the settings' place (`options.trajectory.dt`).
 pub fn plausible(at: &str, waypoints: &[Vec<f64>], velocity: &[f64], dt: f64) -> Result<(), Error> {
     let (Some(first), Some(last)) = (waypoints.first(), waypoints.last()) else {
         return Ok(());
@@ -215,7 +216,8 @@ pub fn plausible(at: &str, waypoints: &[Vec<f64>], velocity: &[f64], dt: f64) ->
         return Err(Error::limit(
             format!("{at}.dt"),
             format!(
-                "the trajectory lasts at least {} s: over {MAX_POINTS} points at dt = {} s                  (use a larger dt or higher limits)",
+                "the trajectory lasts at least {} s: over {MAX_POINTS} points at dt = {} s \
+                 (use a larger dt or higher limits)",
                 Short(lower),
                 Short(dt)
             ),

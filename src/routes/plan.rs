@@ -28,7 +28,7 @@ use armplan_api::{
     BatchItem, BatchRequest, BatchResponse, InvalidQuery, InvalidStatus, PlanRequest, PlanResponse,
     ProblemCode, QueryResult,
 };
-use armplan_core::planner::{Endpoint, FirstPart, PlanOutcome, Prepared, Timed, time_path};
+use armplan_core::planner::{Endpoint, FirstPart, PlanOutcome, Prepared, Timed};
 use armplan_core::robot::Robot;
 use armplan_core::termination::Termination;
 use axum::extract::State;
@@ -123,20 +123,13 @@ fn time(
     limits: &(Vec<f64>, Vec<f64>),
 ) -> Option<TimedPath> {
     let path = outcome.path()?;
-    let started = Instant::now();
     let waypoints: Vec<Vec<f64>> = (0..path.len()).map(|i| path.waypoint(i).to_vec()).collect();
-    if let Err(e) = convert::trajectory::plausible(ask.at, &waypoints, &limits.0, ask.options.dt) {
-        return Some((Err(e), 0.0));
-    }
-    let timed = time_path(
+    Some(super::trajectory::time_waypoints(
         prepared.checker(),
         &waypoints,
-        &limits.0,
-        &limits.1,
-        &ask.options,
-    );
-    let timed = timed.map_err(|e| convert::trajectory::error(ask.at, &e));
-    Some((timed, started.elapsed().as_secs_f64() * 1e6))
+        ask,
+        limits,
+    ))
 }
 
 /// Puts the trajectory (when one was made) into `result`, with its time.
@@ -151,7 +144,6 @@ fn attach(
 ) -> Result<()> {
     if let (Some((timed, us)), Some((_, limits))) = (timed, wanted) {
         let timed = timed?;
-        convert::trajectory::within_points(convert::trajectory::PLAN_FIELD, &timed)?;
         result.trajectory = Some(convert::trajectory::timed(&timed, robot, limits));
         result.timing_us.trajectory = us.round() as u64;
     }

@@ -5,13 +5,15 @@
 use std::time::Instant;
 
 use armplan_api::{ProblemCode, TrajectoryRequest, TrajectoryResponse};
-use armplan_core::planner::time_path;
+use armplan_core::collision::CollisionChecker;
+use armplan_core::planner::{Timed, time_path};
 use armplan_core::robot::JointsError;
 use axum::extract::State;
 
 use crate::AppState;
 use crate::convert;
 use crate::convert::policy::{DEFAULT_WAIT_MS, within};
+use crate::convert::trajectory::TrajectoryAsk;
 use crate::error::{Error, Result};
 use crate::extract::Json;
 
@@ -58,7 +60,6 @@ pub(super) async fn trajectory(
         robot.check_joints(q).map_err(|e| joints_error(i, &e))?;
     }
     let bounds = convert::trajectory::limits(&ask, &robot)?;
-    convert::trajectory::plausible(AT, &req.waypoints, &bounds.0, ask.options.dt)?;
     let waypoints = req.waypoints;
     let (timed, us) = {
         let (ask, bounds) = (ask.clone(), bounds.clone());
@@ -66,7 +67,6 @@ pub(super) async fn trajectory(
         state
             .plans()
             .run(move || {
-                let started = Instant::now();
                 let checker = prepared.checker();
                 // A lone waypoint has no motion to check: check it here (and every other
                 // one, so the error names the waypoint, not the motion after it).
@@ -82,20 +82,42 @@ pub(super) async fn trajectory(
                         0.0,
                     );
                 }
-                let timed = time_path(checker, &waypoints, &bounds.0, &bounds.1, &ask.options)
-                    .map_err(|e| convert::trajectory::error(AT, &e));
-                (timed, started.elapsed().as_secs_f64() * 1e6)
+                time_waypoints(checker, &waypoints, &ask, &bounds)
             })
             .await?
     };
     let timed = timed?;
-    convert::trajectory::within_points(AT, &timed)?;
     Ok(Json(TrajectoryResponse {
         scene_id: prepared.scene().hash().id(),
         cache,
         trajectory: convert::trajectory::timed(&timed, &robot, &bounds),
         timing_us: us.round() as u64,
     }))
+}
+
+/// Times `waypoints` (joint vectors of `checker`'s robot) with the settings `ask` and the
+/// limits `bounds`, certifying what the trajectory sweeps: the net joint change checked
+/// against the points bound before integrating, the points bound again after. The one
+/// way both `POST /v1/trajectory` and a plan's `options.trajectory` time a path. Also
+/// returns the microseconds it took.
+///
+/// # Errors
+/// The refusals of [`convert::trajectory::plausible`], [`convert::trajectory::error`] and
+/// [`convert::trajectory::within_points`], named under `ask.at`.
+pub(super) fn time_waypoints(
+    checker: &CollisionChecker,
+    waypoints: &[Vec<f64>],
+    ask: &TrajectoryAsk,
+    bounds: &(Vec<f64>, Vec<f64>),
+) -> (Result<Timed>, f64) {
+    let started = Instant::now();
+    let timed = convert::trajectory::plausible(ask.at, waypoints, &bounds.0, ask.options.dt)
+        .and_then(|()| {
+            time_path(checker, waypoints, &bounds.0, &bounds.1, &ask.options)
+                .map_err(|e| convert::trajectory::error(ask.at, &e))
+        })
+        .and_then(|t| convert::trajectory::within_points(ask.at, &t).map(|()| t));
+    (timed, started.elapsed().as_secs_f64() * 1e6)
 }
 
 /// A waypoint that is not a joint vector of the robot within its limits.

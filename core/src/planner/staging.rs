@@ -215,12 +215,8 @@ pub(super) fn first(
             next: Next::Post { raw, method },
         });
     }
-    // Without optimisation the raw path is the answer: its roadmap part's length is known.
-    let known = if method == Method::Roadmap {
-        known
-    } else {
-        None
-    };
+    // Without optimisation the raw path is the answer: its roadmap part's length is known
+    // (`known` is set only when the roadmap gave the path).
     let path = make_path_known(prep, &raw, known);
     done(PlanStatus::Found { method, path }, timing, stats)
 }

@@ -157,6 +157,47 @@ impl<'a> Integrator<'a> {
 
     /// Time step on segment `seg` at speed `sd`: [`INTEGRATION_STEP`], shortened on arcs so
     /// one step turns at most [`ARC_STEP_ANGLE`].
+    /// The corrector of an Euler step from `from = (s, sd)` with path acceleration `u`
+    /// (not in the reference): keeps `u` within the feasible interval at both ends of the
+    /// step, re-stepping with the clamped value (the state at the end moves with `u`:
+    /// twice at most). `inside` keeps an end position within the segment, `euler` makes
+    /// the step. Returns the end state and the `u` it used. Forward and backward
+    /// integration share it.
+    fn correct(
+        &self,
+        seg: usize,
+        from: (Real, Real),
+        mut u: Real,
+        inside: impl Fn(Real) -> Real,
+        euler: impl Fn(Real) -> (Real, Real),
+    ) -> (Real, Real, Real) {
+        let (mut s, mut sd) = euler(u);
+        let l0 = self.path.local(seg, from.0);
+        let (lo0, hi0) = (
+            self.path_acc(&l0, from.1, false),
+            self.path_acc(&l0, from.1, true),
+        );
+        for _ in 0..2 {
+            if !(sd >= 0.0) {
+                break;
+            }
+            let l2 = self.path.local(seg, inside(s));
+            let lo = lo0.max(self.path_acc(&l2, sd, false));
+            let hi = hi0.min(self.path_acc(&l2, sd, true));
+            if !(lo <= hi) {
+                break;
+            }
+            // lo <= hi here, so this is the clamp either integration direction needs.
+            let c = u.min(hi).max(lo);
+            if c == u {
+                break;
+            }
+            u = c;
+            (s, sd) = euler(u);
+        }
+        (s, sd, u)
+    }
+
     fn time_step(&self, seg: usize, sd: Real) -> Real {
         let l = self.path.local(seg, self.path.starts[seg]);
         if l.radius.is_finite() && sd > 0.0 {
@@ -340,31 +381,7 @@ impl<'a> Integrator<'a> {
                     let nsd = old_sd + h * u;
                     (old_s + h * 0.5 * (old_sd + nsd), nsd)
                 };
-                (s, sd) = euler(u);
-                // Corrector (not in the reference): keep u within the feasible interval
-                // at both ends of the step (the state at the end moves with u: twice).
-                let l0 = self.path.local(seg, old_s);
-                let (lo0, hi0) = (
-                    self.path_acc(&l0, old_sd, false),
-                    self.path_acc(&l0, old_sd, true),
-                );
-                for _ in 0..2 {
-                    if !(sd >= 0.0) {
-                        break;
-                    }
-                    let l2 = self.path.local(seg, s.min(end));
-                    let lo = lo0.max(self.path_acc(&l2, sd, false));
-                    let hi = hi0.min(self.path_acc(&l2, sd, true));
-                    if !(lo <= hi) {
-                        break;
-                    }
-                    let c = u.min(hi).max(lo);
-                    if c == u {
-                        break;
-                    }
-                    u = c;
-                    (s, sd) = euler(u);
-                }
+                (s, sd, u) = self.correct(seg, (old_s, old_sd), u, |s| s.min(end), euler);
                 if s > end {
                     sd = (x0 + 2.0 * u * (end - old_s)).max(0.0).sqrt();
                     s = end;
@@ -496,31 +513,7 @@ impl<'a> Integrator<'a> {
                         let nsd = fsd - h * u;
                         (fs - h * 0.5 * (nsd + fsd), nsd)
                     };
-                    (s, sd) = euler(u);
-                    // Corrector (not in the reference): keep u within the feasible
-                    // interval at both ends of the step.
-                    let l0 = self.path.local(seg, fs);
-                    let (lo0, hi0) = (
-                        self.path_acc(&l0, fsd, false),
-                        self.path_acc(&l0, fsd, true),
-                    );
-                    for _ in 0..2 {
-                        if !(sd >= 0.0) {
-                            break;
-                        }
-                        let l2 = self.path.local(seg, s.max(seg_start));
-                        let lo = lo0.max(self.path_acc(&l2, sd, false));
-                        let hi = hi0.min(self.path_acc(&l2, sd, true));
-                        if !(lo <= hi) {
-                            break;
-                        }
-                        let c = u.max(lo).min(hi);
-                        if c == u {
-                            break;
-                        }
-                        u = c;
-                        (s, sd) = euler(u);
-                    }
+                    (s, sd, u) = self.correct(seg, (fs, fsd), u, |s| s.max(seg_start), euler);
                     if s < seg_start && fs > seg_start {
                         sd = (fx - 2.0 * u * (fs - seg_start)).max(0.0).sqrt();
                         s = seg_start;
