@@ -276,26 +276,29 @@ paths:
                   value:
                     {
                       "status": "ready",
-                      "scene_id": "f1169afa482acb89cf80825bf5d5e172",
+                      "scene_id": "4b0437b63c6be0970171c5da003ff7ad",
                       "stats": {
-                        "candidate_edges": 35823,
-                        "components": 2,
+                        "blocked_edges": 2380,
+                        "blocked_nodes": 254,
+                        "candidate_edges": 35768,
+                        "components": 1,
                         "engine": "dijkstra",
-                        "joint_layer_edges": 3674,
-                        "kept_edges": 30083,
-                        "largest_component": 4495,
-                        "nodes": 4497,
+                        "joint_layer_edges": 3342,
+                        "kept_edges": 28228,
+                        "largest_component": 4243,
+                        "nodes": 4243,
                         "points": 2000,
-                        "sampled_nodes": 500,
-                        "self_motion_edges": 1329,
-                        "table_bytes": 121338054,
+                        "sampled_nodes": 470,
+                        "self_motion_edges": 1276,
+                        "table_bytes": 108018294,
                         "timing_ms": {
-                          "continuation": 75.2148,
-                          "delaunay": 9.8228,
-                          "edges": 166.2787,
-                          "sampling": 2.0265,
-                          "tables": 1547.6089,
-                          "total": 1800.9527
+                          "continuation": 73.4176,
+                          "delaunay": 9.3418,
+                          "edges": 483.0895,
+                          "sampling": 2.0618,
+                          "scene": 26.165104,
+                          "tables": 1308.7949,
+                          "total": 1902.8708
                         }
                       },
                       "robot": {
@@ -391,26 +394,29 @@ paths:
                   value:
                     {
                       "status": "ready",
-                      "scene_id": "f1169afa482acb89cf80825bf5d5e172",
+                      "scene_id": "4b0437b63c6be0970171c5da003ff7ad",
                       "stats": {
-                        "candidate_edges": 35823,
-                        "components": 2,
+                        "blocked_edges": 2380,
+                        "blocked_nodes": 254,
+                        "candidate_edges": 35768,
+                        "components": 1,
                         "engine": "dijkstra",
-                        "joint_layer_edges": 3674,
-                        "kept_edges": 30083,
-                        "largest_component": 4495,
-                        "nodes": 4497,
+                        "joint_layer_edges": 3342,
+                        "kept_edges": 28228,
+                        "largest_component": 4243,
+                        "nodes": 4243,
                         "points": 2000,
-                        "sampled_nodes": 500,
-                        "self_motion_edges": 1329,
-                        "table_bytes": 121338054,
+                        "sampled_nodes": 470,
+                        "self_motion_edges": 1276,
+                        "table_bytes": 108018294,
                         "timing_ms": {
-                          "continuation": 75.2148,
-                          "delaunay": 9.8228,
-                          "edges": 166.2787,
-                          "sampling": 2.0265,
-                          "tables": 1547.6089,
-                          "total": 1800.9527
+                          "continuation": 73.4176,
+                          "delaunay": 9.3418,
+                          "edges": 483.0895,
+                          "sampling": 2.0618,
+                          "scene": 26.165104,
+                          "tables": 1308.7949,
+                          "total": 1902.8708
                         }
                       },
                       "robot": {
@@ -579,12 +585,12 @@ paths:
                   value:
                     {
                       "status": "failed",
-                      "scene_id": "88164b06a699b096351bc31ef6a4b6e3",
+                      "scene_id": "ce7b82706fa023b445d06d8dc6df7942",
                       "error": {
                         "type": "urn:armplan:problem:scene_failed",
                         "title": "Scene build failed",
                         "status": 422,
-                        "detail": "found only 0 of 2000 collision-free samples in 400384 attempts",
+                        "detail": "the obstacles block every one of the roadmap's 4497 nodes (margin included)",
                         "code": "scene_failed"
                       },
                       "robot": {
@@ -678,7 +684,7 @@ paths:
                   x-file: api/examples/response-roadmap.json
                   value:
                     {
-                      "scene_id": "f1169afa482acb89cf80825bf5d5e172",
+                      "scene_id": "4b0437b63c6be0970171c5da003ff7ad",
                       "edges": [
                         [
                           0,
@@ -689,8 +695,8 @@ paths:
                           2
                         ],
                         [
-                          5,
-                          6
+                          3,
+                          4
                         ]
                       ],
                       "nodes": [
@@ -729,47 +735,36 @@ paths:
                         },
                         {
                           "joints": [
+                            1.3233,
+                            1.8935,
+                            -0.7485,
+                            -3.5012,
+                            0.0
+                          ],
+                          "point": 1,
+                          "sheet": 0
+                        },
+                        {
+                          "joints": [
+                            1.3233,
+                            0.693,
+                            1.6758,
+                            -4.136,
+                            0.0
+                          ],
+                          "point": 1,
+                          "sheet": 1
+                        },
+                        {
+                          "joints": [
                             -1.9784,
                             1.7964,
                             -1.4423,
                             -4.0847,
                             0.0
                           ],
-                          "point": 1,
-                          "sheet": 0
-                        },
-                        {
-                          "joints": [
-                            1.1632,
-                            0.5458,
-                            1.6687,
-                            0.5344,
-                            0.0
-                          ],
-                          "point": 1,
-                          "sheet": 1
-                        },
-                        {
-                          "joints": [
-                            -0.0564,
-                            2.4627,
-                            -0.4796,
-                            0.7658,
-                            0.0
-                          ],
                           "point": 2,
                           "sheet": 0
-                        },
-                        {
-                          "joints": [
-                            -0.0564,
-                            0.864,
-                            2.3055,
-                            -1.5987,
-                            0.0
-                          ],
-                          "point": 2,
-                          "sheet": 1
                         }
                       ],
                       "points": [
@@ -779,19 +774,19 @@ paths:
                           13.4529
                         ],
                         [
+                          2.4768,
+                          9.8024,
+                          23.5026
+                        ],
+                        [
                           -1.2761,
                           -2.9556,
                           15.1808
-                        ],
-                        [
-                          -17.4783,
-                          0.9876,
-                          17.7787
                         ]
                       ],
                       "totals": {
-                        "edges": 30083,
-                        "nodes": 4497,
+                        "edges": 28228,
+                        "nodes": 4243,
                         "points": 2000
                       },
                       "truncated": true
@@ -1053,7 +1048,7 @@ paths:
                   value:
                     {
                       "status": "found",
-                      "scene_id": "f1169afa482acb89cf80825bf5d5e172",
+                      "scene_id": "4b0437b63c6be0970171c5da003ff7ad",
                       "cache": "hit",
                       "method": "roadmap",
                       "path": {
@@ -1074,114 +1069,100 @@ paths:
                           },
                           {
                             "joints": [
-                              1.1477,
-                              1.3428,
-                              -0.3441,
-                              -3.9549,
+                              1.2069,
+                              1.4127,
+                              -0.5268,
+                              -3.9018,
                               0.0
                             ],
                             "position": [
-                              4.6494,
-                              10.3249,
-                              19.7085
+                              3.9496,
+                              10.3704,
+                              18.8976
                             ]
                           },
                           {
                             "joints": [
-                              1.1843,
-                              1.4047,
-                              -0.4673,
-                              -3.8798,
+                              1.3041,
+                              1.476,
+                              -0.7202,
+                              -3.8178,
                               0.0
                             ],
                             "position": [
-                              4.3334,
-                              10.6476,
-                              19.4222
+                              2.9337,
+                              10.7386,
+                              17.8004
                             ]
                           },
                           {
                             "joints": [
-                              1.2541,
-                              1.4874,
-                              -0.6434,
-                              -3.7587,
+                              1.4924,
+                              1.4967,
+                              -0.9564,
+                              -3.6943,
                               0.0
                             ],
                             "position": [
-                              3.7012,
-                              11.293,
-                              18.8495
+                              0.9019,
+                              11.475,
+                              15.6059
                             ]
                           },
                           {
                             "joints": [
-                              1.3795,
-                              1.5828,
-                              -0.8861,
-                              -3.5562,
+                              1.8103,
+                              1.2656,
+                              -1.0777,
+                              -3.5258,
                               0.0
                             ],
                             "position": [
-                              2.4369,
-                              12.5838,
-                              17.7042
+                              -3.1617,
+                              12.9477,
+                              11.217
                             ]
                           },
                           {
                             "joints": [
-                              1.5768,
-                              1.6389,
-                              -1.1943,
-                              -3.1935,
+                              1.7382,
+                              1.2995,
+                              -1.3392,
+                              -3.1187,
                               0.0
                             ],
                             "position": [
-                              -0.0917,
-                              15.1653,
-                              15.4136
+                              -2.5419,
+                              15.0434,
+                              8.2196
                             ]
                           },
                           {
                             "joints": [
-                              1.5748,
-                              1.6668,
-                              -1.5497,
-                              -2.8338,
+                              1.6661,
+                              1.3333,
+                              -1.6008,
+                              -2.7115,
                               0.0
                             ],
                             "position": [
-                              -0.0648,
-                              16.3662,
-                              11.5591
+                              -1.5729,
+                              16.4583,
+                              5.6063
                             ]
                           },
                           {
                             "joints": [
-                              1.573,
-                              1.5654,
-                              -1.7697,
-                              -2.4802,
+                              1.618,
+                              1.1767,
+                              -1.7104,
+                              -2.2658,
                               0.0
                             ],
                             "position": [
-                              -0.0379,
-                              17.5671,
-                              7.7045
-                            ]
-                          },
-                          {
-                            "joints": [
-                              1.5714,
-                              1.3405,
-                              -1.8621,
-                              -2.1306,
-                              0.0
-                            ],
-                            "position": [
-                              -0.011,
-                              18.768,
-                              3.85
+                              -0.8853,
+                              18.7259,
+                              2.5156
                             ]
                           },
                           {
@@ -1199,21 +1180,22 @@ paths:
                             ]
                           }
                         ],
-                        "cartesian_length": 24.8025,
-                        "joint_length": 3.3521,
-                        "max_joint_step": 0.3627
+                        "cartesian_length": 26.1088,
+                        "joint_length": 3.4459,
+                        "max_joint_step": 0.4458
                       },
+                      "tables": "ready",
                       "timing_us": {
-                        "connect": 83,
+                        "connect": 100,
                         "local": 0,
-                        "optimize": 121,
-                        "other": 47,
-                        "refine": 0,
-                        "shortcut": 315,
-                        "table": 55,
-                        "total": 685,
+                        "optimize": 149,
+                        "other": 149,
+                        "refine": 1,
+                        "shortcut": 213,
+                        "table": 70,
+                        "total": 726,
                         "trajectory": 0,
-                        "verify": 64
+                        "verify": 44
                       }
                     }
                 noPath:
@@ -1221,19 +1203,20 @@ paths:
                   value:
                     {
                       "status": "no_path",
-                      "scene_id": "f55ba8a6dd4f719e286bd8262eabc87d",
+                      "scene_id": "1d5f1cd12189c4858c79f3e7460af17d",
                       "cache": "built",
                       "method": "local",
                       "detail": "start and goal are not connected by the roadmap, the direct motion or the local planner",
+                      "tables": "pending",
                       "timing_us": {
-                        "connect": 31,
-                        "local": 9566,
+                        "connect": 33,
+                        "local": 10810,
                         "optimize": 0,
-                        "other": 93,
+                        "other": 130,
                         "refine": 0,
                         "shortcut": 0,
-                        "table": 12,
-                        "total": 9702,
+                        "table": 362,
+                        "total": 11335,
                         "trajectory": 0,
                         "verify": 0
                       }
@@ -1365,7 +1348,7 @@ paths:
                   x-file: api/examples/response-batch.json
                   value:
                     {
-                      "scene_id": "f1169afa482acb89cf80825bf5d5e172",
+                      "scene_id": "4b0437b63c6be0970171c5da003ff7ad",
                       "cache": "hit",
                       "results": [
                         {
@@ -1389,114 +1372,100 @@ paths:
                               },
                               {
                                 "joints": [
-                                  1.1477,
-                                  1.3428,
-                                  -0.3441,
-                                  -3.9549,
+                                  1.2069,
+                                  1.4127,
+                                  -0.5268,
+                                  -3.9018,
                                   0.0
                                 ],
                                 "position": [
-                                  4.6494,
-                                  10.3249,
-                                  19.7085
+                                  3.9496,
+                                  10.3704,
+                                  18.8976
                                 ]
                               },
                               {
                                 "joints": [
-                                  1.1843,
-                                  1.4047,
-                                  -0.4673,
-                                  -3.8798,
+                                  1.3041,
+                                  1.476,
+                                  -0.7202,
+                                  -3.8178,
                                   0.0
                                 ],
                                 "position": [
-                                  4.3334,
-                                  10.6476,
-                                  19.4222
+                                  2.9337,
+                                  10.7386,
+                                  17.8004
                                 ]
                               },
                               {
                                 "joints": [
-                                  1.2541,
-                                  1.4874,
-                                  -0.6434,
-                                  -3.7587,
+                                  1.4924,
+                                  1.4967,
+                                  -0.9564,
+                                  -3.6943,
                                   0.0
                                 ],
                                 "position": [
-                                  3.7012,
-                                  11.293,
-                                  18.8495
+                                  0.9019,
+                                  11.475,
+                                  15.6059
                                 ]
                               },
                               {
                                 "joints": [
-                                  1.3795,
-                                  1.5828,
-                                  -0.8861,
-                                  -3.5562,
+                                  1.8103,
+                                  1.2656,
+                                  -1.0777,
+                                  -3.5258,
                                   0.0
                                 ],
                                 "position": [
-                                  2.4369,
-                                  12.5838,
-                                  17.7042
+                                  -3.1617,
+                                  12.9477,
+                                  11.217
                                 ]
                               },
                               {
                                 "joints": [
-                                  1.5768,
-                                  1.6389,
-                                  -1.1943,
-                                  -3.1935,
+                                  1.7382,
+                                  1.2995,
+                                  -1.3392,
+                                  -3.1187,
                                   0.0
                                 ],
                                 "position": [
-                                  -0.0917,
-                                  15.1653,
-                                  15.4136
+                                  -2.5419,
+                                  15.0434,
+                                  8.2196
                                 ]
                               },
                               {
                                 "joints": [
-                                  1.5748,
-                                  1.6668,
-                                  -1.5497,
-                                  -2.8338,
+                                  1.6661,
+                                  1.3333,
+                                  -1.6008,
+                                  -2.7115,
                                   0.0
                                 ],
                                 "position": [
-                                  -0.0648,
-                                  16.3662,
-                                  11.5591
+                                  -1.5729,
+                                  16.4583,
+                                  5.6063
                                 ]
                               },
                               {
                                 "joints": [
-                                  1.573,
-                                  1.5654,
-                                  -1.7697,
-                                  -2.4802,
+                                  1.618,
+                                  1.1767,
+                                  -1.7104,
+                                  -2.2658,
                                   0.0
                                 ],
                                 "position": [
-                                  -0.0379,
-                                  17.5671,
-                                  7.7045
-                                ]
-                              },
-                              {
-                                "joints": [
-                                  1.5714,
-                                  1.3405,
-                                  -1.8621,
-                                  -2.1306,
-                                  0.0
-                                ],
-                                "position": [
-                                  -0.011,
-                                  18.768,
-                                  3.85
+                                  -0.8853,
+                                  18.7259,
+                                  2.5156
                                 ]
                               },
                               {
@@ -1514,21 +1483,21 @@ paths:
                                 ]
                               }
                             ],
-                            "cartesian_length": 24.8025,
-                            "joint_length": 3.3521,
-                            "max_joint_step": 0.3627
+                            "cartesian_length": 26.1088,
+                            "joint_length": 3.4459,
+                            "max_joint_step": 0.4458
                           },
                           "timing_us": {
-                            "connect": 35,
+                            "connect": 44,
                             "local": 0,
-                            "optimize": 112,
+                            "optimize": 133,
                             "other": 10,
-                            "refine": 0,
-                            "shortcut": 253,
-                            "table": 28,
-                            "total": 491,
+                            "refine": 1,
+                            "shortcut": 203,
+                            "table": 84,
+                            "total": 519,
                             "trajectory": 0,
-                            "verify": 53
+                            "verify": 44
                           }
                         },
                         {
@@ -1552,146 +1521,104 @@ paths:
                               },
                               {
                                 "joints": [
-                                  1.1477,
-                                  1.3428,
-                                  -0.3441,
-                                  -3.9549,
+                                  1.2069,
+                                  1.4127,
+                                  -0.5268,
+                                  -3.9018,
                                   0.0
                                 ],
                                 "position": [
-                                  4.6494,
-                                  10.3249,
-                                  19.7085
+                                  3.9496,
+                                  10.3704,
+                                  18.8976
                                 ]
                               },
                               {
                                 "joints": [
-                                  1.1843,
-                                  1.4047,
-                                  -0.4673,
-                                  -3.8798,
+                                  1.3041,
+                                  1.476,
+                                  -0.7202,
+                                  -3.8178,
                                   0.0
                                 ],
                                 "position": [
-                                  4.3334,
-                                  10.6476,
-                                  19.4222
+                                  2.9337,
+                                  10.7386,
+                                  17.8004
                                 ]
                               },
                               {
                                 "joints": [
-                                  1.2541,
-                                  1.4874,
-                                  -0.6434,
-                                  -3.7587,
+                                  1.4924,
+                                  1.4967,
+                                  -0.9564,
+                                  -3.6943,
                                   0.0
                                 ],
                                 "position": [
-                                  3.7012,
-                                  11.293,
-                                  18.8495
+                                  0.9019,
+                                  11.475,
+                                  15.6059
                                 ]
                               },
                               {
                                 "joints": [
-                                  1.3795,
-                                  1.5828,
-                                  -0.8861,
-                                  -3.5562,
+                                  1.8103,
+                                  1.2656,
+                                  -1.0777,
+                                  -3.5258,
                                   0.0
                                 ],
                                 "position": [
-                                  2.4369,
-                                  12.5838,
-                                  17.7042
+                                  -3.1617,
+                                  12.9477,
+                                  11.217
                                 ]
                               },
                               {
                                 "joints": [
-                                  1.5768,
-                                  1.6389,
-                                  -1.1943,
-                                  -3.1935,
+                                  1.6665,
+                                  1.1588,
+                                  -1.3673,
+                                  -2.933,
                                   0.0
                                 ],
                                 "position": [
-                                  -0.0917,
-                                  15.1653,
-                                  15.4136
-                                ]
-                              },
-                              {
-                                "joints": [
-                                  1.575,
-                                  1.6839,
-                                  -1.5717,
-                                  -2.812,
-                                  0.0
-                                ],
-                                "position": [
-                                  -0.0688,
-                                  16.374,
-                                  11.5602
-                                ]
-                              },
-                              {
-                                "joints": [
-                                  1.5734,
-                                  1.5938,
-                                  -1.812,
-                                  -2.4326,
-                                  0.0
-                                ],
-                                "position": [
-                                  -0.0459,
-                                  17.5827,
-                                  7.7068
-                                ]
-                              },
-                              {
-                                "joints": [
-                                  1.572,
-                                  1.3682,
-                                  -1.9213,
-                                  -2.0485,
-                                  0.0
-                                ],
-                                "position": [
-                                  -0.0229,
-                                  18.7913,
-                                  3.8534
+                                  -1.5808,
+                                  16.4739,
+                                  5.6085
                                 ]
                               },
                               {
                                 "joints": [
                                   1.5708,
-                                  1.0329,
-                                  -1.8879,
-                                  -1.6975,
+                                  0.8327,
+                                  -1.3829,
+                                  -2.395,
                                   0.0
                                 ],
                                 "position": [
                                   0.0,
                                   20.0,
-                                  -0.0
+                                  0.0
                                 ]
                               }
                             ],
-                            "cartesian_length": 24.8148,
-                            "joint_length": 3.4847,
-                            "max_joint_step": 0.3841
+                            "cartesian_length": 26.0823,
+                            "joint_length": 2.8104,
+                            "max_joint_step": 0.5928
                           },
                           "timing_us": {
-                            "connect": 91,
+                            "connect": 131,
                             "local": 0,
-                            "optimize": 83,
-                            "other": 9,
+                            "optimize": 102,
+                            "other": 7,
                             "refine": 0,
-                            "shortcut": 259,
-                            "table": 34,
-                            "total": 537,
+                            "shortcut": 176,
+                            "table": 30,
+                            "total": 481,
                             "trajectory": 0,
-                            "verify": 61
+                            "verify": 35
                           }
                         },
                         {
@@ -1705,7 +1632,8 @@ paths:
                             "field": "queries[2].start"
                           }
                         }
-                      ]
+                      ],
+                      "tables": "ready"
                     }
         '400': {$ref: '#/components/responses/MalformedJson'}
         '404': {$ref: '#/components/responses/UnknownScene'}
@@ -2676,30 +2604,33 @@ components:
     SceneStats:
       description: Statistics of a prepared roadmap.
       type: object
-      required: [points, nodes, candidate_edges, kept_edges, self_motion_edges, sampled_nodes, joint_layer_edges, components, largest_component, table_bytes, engine, timing_ms]
+      required: [points, nodes, candidate_edges, kept_edges, self_motion_edges, sampled_nodes, joint_layer_edges, components, largest_component, blocked_nodes, blocked_edges, table_bytes, engine, timing_ms]
       properties:
-        points: {type: integer, minimum: 0, description: 'Collision-free samples (end-effector points).'}
-        nodes: {type: integer, minimum: 0, description: 'Graph nodes: (point, sheet) pairs and the sampled layer.'}
+        points: {type: integer, minimum: 0, description: 'Samples of the robot layer (end-effector points; free of self-collision, the obstacles not yet applied).'}
+        nodes: {type: integer, minimum: 0, description: 'Graph nodes: (point, sheet) pairs and the sampled layer that no obstacle blocks.'}
         candidate_edges: {type: integer, minimum: 0, description: 'Candidate edges: Delaunay edges per sheet, self-motion pairs, and the sampled layer''s joint-space neighbours.'}
-        kept_edges: {type: integer, minimum: 0, description: 'Candidate edges whose motion is valid.'}
+        kept_edges: {type: integer, minimum: 0, description: 'Candidate edges whose motion is valid (the robot alone allows it and no obstacle blocks it).'}
         self_motion_edges: {type: integer, minimum: 0, description: 'Edges joining two configurations of one point.'}
         sampled_nodes: {type: integer, minimum: 0, description: 'Nodes of the sampled layer (joint-space coverage): points'' own sampled configurations that no sheet took, one point in four; their `sheet` is `sheets`.'}
         joint_layer_edges: {type: integer, minimum: 0, description: 'Kept edges between a sampled-layer node and its 10 nearest nodes in joint space.'}
         components: {type: integer, minimum: 0, description: 'Connected components.'}
         largest_component: {type: integer, minimum: 0, description: 'Nodes in the largest component.'}
-        table_bytes: {type: integer, minimum: 0, description: 'Bytes of the all-pairs tables.'}
-        engine: {type: string, description: 'The engine that ran: `floyd_warshall` or `dijkstra`.'}
+        blocked_nodes: {type: integer, minimum: 0, description: 'Robot-layer nodes the obstacles block (left out of the graph).'}
+        blocked_edges: {type: integer, minimum: 0, description: 'Robot-layer edges the obstacles block (left out of the graph).'}
+        table_bytes: {type: integer, minimum: 0, description: 'Bytes of the all-pairs tables; 0 while they are computed in the background (plans answer `"tables": "pending"`).'}
+        engine: {type: string, description: 'The engine of the tables (that ran, or that runs in the background): `floyd_warshall` or `dijkstra`.'}
         timing_ms: {$ref: '#/components/schemas/BuildTiming'}
     BuildTiming:
       description: Build time per stage (milliseconds); `total` is the whole build.
       type: object
-      required: [sampling, delaunay, continuation, edges, tables, total]
+      required: [sampling, delaunay, continuation, edges, scene, tables, total]
       properties:
-        sampling: {type: number, minimum: 0}
+        sampling: {type: number, minimum: 0, description: 'The robot layer''s stages (`sampling`, `delaunay`, `continuation`, `edges`) are built once per robot and roadmap parameters and shared by every scene over them: a scene that found its robot layer built reports the layer''s own build times.'}
         delaunay: {type: number, minimum: 0}
         continuation: {type: number, minimum: 0}
         edges: {type: number, minimum: 0}
-        tables: {type: number, minimum: 0}
+        scene: {type: number, minimum: 0, description: 'The scene layer: which robot-layer nodes and edges the obstacles block, checked only near each obstacle.'}
+        tables: {type: number, minimum: 0, description: '0 while the tables are computed in the background.'}
         total: {type: number, minimum: 0}
     RoadmapExport:
       description: A prepared roadmap, or its first `limit` points, for a viewer.
@@ -3067,11 +2998,12 @@ components:
     PlanResponse:
       description: The answer to a query; `path` when `status` is `found`.
       type: object
-      required: [status, scene_id, cache, method, timing_us]
+      required: [status, scene_id, cache, tables, method, timing_us]
       properties:
         status: {$ref: '#/components/schemas/PlanStatus'}
         scene_id: {$ref: '#/components/schemas/SceneId'}
         cache: {$ref: '#/components/schemas/CacheOutcome'}
+        tables: {$ref: '#/components/schemas/TablesState'}
         method: {$ref: '#/components/schemas/PlanMethod'}
         path: {$ref: '#/components/schemas/PlannedPath'}
         trajectory: {$ref: '#/components/schemas/TimedTrajectory'}
@@ -3084,6 +3016,16 @@ components:
       description: '`hit`: in memory; `built`: built for this request (or a concurrent one); `loaded`: read from the store.'
       type: string
       enum: [hit, built, loaded]
+    TablesState:
+      description: |
+        Whether the scene's all-pairs tables were ready for this answer. A scene is ready
+        for plans as soon as its scene layer is computed over the robot layer (milliseconds);
+        its tables follow in the background (about a second for the paper scene). Until
+        then (`pending`) the roadmap part of an answer comes from a Dijkstra search of the
+        same roadmap graph (the same certified edges, the path the tables would give, ties
+        aside); once they are ready (`ready`) it is read from them.
+      type: string
+      enum: [ready, pending]
     PlanMethod:
       description: |
         The planner that produced the answer (for `no_path`, the last one that ran; the
@@ -3156,10 +3098,11 @@ components:
         goal: {$ref: '#/components/schemas/Endpoint'}
     BatchResponse:
       type: object
-      required: [scene_id, cache, results]
+      required: [scene_id, cache, tables, results]
       properties:
         scene_id: {$ref: '#/components/schemas/SceneId'}
         cache: {$ref: '#/components/schemas/CacheOutcome'}
+        tables: {$ref: '#/components/schemas/TablesState'}
         results:
           description: One item per query, in order.
           type: array

@@ -48,8 +48,9 @@ pub use kinematics::{
 pub use plan::{
     BatchItem, BatchRequest, BatchResponse, CacheOutcome, Endpoint, InvalidQuery, InvalidStatus,
     JointLimits, PlanMethod, PlanOptions, PlanRequest, PlanResponse, PlanStatus, PlanTiming,
-    PlannedPath, Pose, PoseTolerance, Query, QueryResult, TimedTrajectory, TrajectoryOption,
-    TrajectoryPoint, TrajectoryRequest, TrajectoryResponse, TrajectorySettings, Waypoint,
+    PlannedPath, Pose, PoseTolerance, Query, QueryResult, TablesState, TimedTrajectory,
+    TrajectoryOption, TrajectoryPoint, TrajectoryRequest, TrajectoryResponse, TrajectorySettings,
+    Waypoint,
 };
 pub use problem::{PROBLEM_CONTENT_TYPE, Problem, ProblemCode};
 pub use robot::{JointKind, ModelGeometry, ModelLink, ModelShape, RobotModel};

@@ -312,6 +312,9 @@ pub struct PlanResponse {
     pub scene_id: String,
     /// Where the prepared roadmap came from.
     pub cache: CacheOutcome,
+    /// Whether the scene's all-pairs tables were ready (`pending`: the answer came from a
+    /// search of the roadmap graph while the tables are computed in the background).
+    pub tables: TablesState,
     /// Which planner produced the answer (for `no_path`: the last one tried).
     pub method: PlanMethod,
     /// The path; present when `status` is `found`.
@@ -329,7 +332,12 @@ pub struct PlanResponse {
 
 impl PlanResponse {
     /// The single-query answer made of one query's result and the scene it ran on.
-    pub fn new(scene_id: String, cache: CacheOutcome, result: QueryResult) -> Self {
+    pub fn new(
+        scene_id: String,
+        cache: CacheOutcome,
+        tables: TablesState,
+        result: QueryResult,
+    ) -> Self {
         let QueryResult {
             status,
             method,
@@ -342,6 +350,7 @@ impl PlanResponse {
             status,
             scene_id,
             cache,
+            tables,
             method,
             path,
             trajectory,
@@ -372,6 +381,17 @@ pub enum CacheOutcome {
     Built,
     /// Read from the on-disk store.
     Loaded,
+}
+
+/// Whether a scene's all-pairs tables were ready for an answer.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum TablesState {
+    /// Computed: the roadmap part of the answer was read from them.
+    Ready,
+    /// Being computed in the background: the roadmap part came from a search of the
+    /// roadmap graph (the same certified edges; the same path, ties aside).
+    Pending,
 }
 
 /// Which planner produced an answer.
@@ -494,6 +514,8 @@ pub struct BatchResponse {
     pub scene_id: String,
     /// Where the prepared roadmap came from.
     pub cache: CacheOutcome,
+    /// Whether the scene's all-pairs tables were ready (see [`PlanResponse::tables`]).
+    pub tables: TablesState,
     /// One result per query, in the order of `queries`.
     pub results: Vec<BatchItem>,
 }

@@ -516,7 +516,14 @@ pub struct SceneStats {
     pub components: usize,
     /// Nodes in the largest component.
     pub largest_component: usize,
-    /// Bytes held by the all-pairs distance and next-hop tables.
+    /// Robot-layer nodes the obstacles block (left out of the graph).
+    #[serde(default)]
+    pub blocked_nodes: usize,
+    /// Robot-layer edges the obstacles block (left out of the graph).
+    #[serde(default)]
+    pub blocked_edges: usize,
+    /// Bytes held by the all-pairs distance and next-hop tables (0 while they are
+    /// computed in the background: plans then answer `"tables": "pending"`).
     pub table_bytes: u64,
     /// The all-pairs engine that ran: `floyd_warshall` or `dijkstra`.
     pub engine: String,
@@ -528,7 +535,9 @@ pub struct SceneStats {
 /// the sum of the stages.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 pub struct BuildTiming {
-    /// Monte-Carlo sampling and collision filtering (ms).
+    /// Monte-Carlo sampling, self-collision filtered (ms; the robot layer's, shared by every
+    /// scene with this robot and these roadmap parameters, as are `delaunay`,
+    /// `continuation` and `edges`).
     pub sampling: f64,
     /// Delaunay tetrahedralisation (ms).
     pub delaunay: f64,
@@ -536,7 +545,10 @@ pub struct BuildTiming {
     pub continuation: f64,
     /// Edge motion checks (ms).
     pub edges: f64,
-    /// All-pairs tables (ms).
+    /// The scene layer: what the obstacles block, checked near each obstacle (ms).
+    #[serde(default)]
+    pub scene: f64,
+    /// All-pairs tables (ms; 0 while they are computed in the background).
     pub tables: f64,
     /// The whole build (ms).
     pub total: f64,

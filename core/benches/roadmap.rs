@@ -26,17 +26,30 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("build/paper/2000", |b| {
         b.iter(|| {
-            black_box(roadmap::build(&checker, scene.params(), &Termination::never()).unwrap())
+            black_box(
+                roadmap::build(
+                    &checker,
+                    scene.obstacles(),
+                    scene.params(),
+                    &Termination::never(),
+                )
+                .unwrap(),
+            )
         })
     });
     g.finish();
     // Per-stage medians over a few builds (criterion times the whole).
     let runs: Vec<_> = (0..5)
         .map(|_| {
-            roadmap::build(&checker, scene.params(), &Termination::never())
-                .unwrap()
-                .stats()
-                .clone()
+            roadmap::build(
+                &checker,
+                scene.obstacles(),
+                scene.params(),
+                &Termination::never(),
+            )
+            .unwrap()
+            .stats()
+            .clone()
         })
         .collect();
     let median = |f: &dyn Fn(&roadmap::BuildStats) -> f64| {

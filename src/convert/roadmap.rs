@@ -16,6 +16,8 @@ pub fn stats(s: &core::roadmap::BuildStats) -> wire::SceneStats {
         joint_layer_edges: s.joint_layer_edges,
         components: s.components,
         largest_component: s.largest_component,
+        blocked_nodes: s.blocked_nodes,
+        blocked_edges: s.blocked_edges,
         table_bytes: s.table_bytes as u64,
         engine: s.engine.to_owned(),
         timing_ms: wire::BuildTiming {
@@ -23,6 +25,7 @@ pub fn stats(s: &core::roadmap::BuildStats) -> wire::SceneStats {
             delaunay: t.delaunay,
             continuation: t.continuation,
             edges: t.edges,
+            scene: t.scene,
             tables: t.tables,
             total: t.total,
         },

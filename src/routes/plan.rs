@@ -26,7 +26,7 @@ use std::time::{Duration, Instant};
 
 use armplan_api::{
     BatchItem, BatchRequest, BatchResponse, InvalidQuery, InvalidStatus, PlanRequest, PlanResponse,
-    ProblemCode, QueryResult,
+    ProblemCode, QueryResult, TablesState,
 };
 use armplan_core::planner::{Endpoint, FirstPart, PlanOutcome, Prepared, Timed};
 use armplan_core::robot::Robot;
@@ -51,6 +51,7 @@ pub(super) async fn plan(
     let settings = convert::plan_options(&req.options, &state.config().limits)?;
     let scene = convert::scene_ref(&req.scene_id, &req.scene)?;
     let (prepared, cache) = state.prepared(scene, settings.wait).await?;
+    let tables = tables_state(&prepared);
     let id = prepared.scene().hash().id();
     let started = Instant::now();
     let (start, goal) = (convert::endpoint(&req.start), convert::endpoint(&req.goal));
@@ -107,7 +108,16 @@ pub(super) async fn plan(
     attach(&mut result, timed, &robot, traj.as_ref())?;
     result.timing_us.close(started.elapsed().as_micros() as u64);
     drop(cancel);
-    Ok(Json(PlanResponse::new(id, cache, result)))
+    Ok(Json(PlanResponse::new(id, cache, tables, result)))
+}
+
+/// Whether `prepared` answers from its tables.
+fn tables_state(prepared: &Prepared) -> TablesState {
+    if prepared.roadmap().has_tables() {
+        TablesState::Ready
+    } else {
+        TablesState::Pending
+    }
 }
 
 /// The trajectory asked for, with its limits.
@@ -193,6 +203,7 @@ pub(super) async fn batch(
     let settings = convert::plan_options(&req.options, limits)?;
     let scene = convert::scene_ref(&req.scene_id, &req.scene)?;
     let (prepared, cache) = state.prepared(scene, settings.wait).await?;
+    let tables = tables_state(&prepared);
     let id = prepared.scene().hash().id();
     let queries: Vec<_> = req
         .queries
@@ -250,6 +261,7 @@ pub(super) async fn batch(
     Ok(Json(BatchResponse {
         scene_id: id,
         cache,
+        tables,
         results,
     }))
 }

@@ -53,6 +53,7 @@
 pub mod cost;
 pub mod error;
 pub mod flight;
+pub mod layers;
 pub mod pool;
 pub mod registry;
 pub mod writer;
@@ -122,6 +123,10 @@ pub struct Scenes {
     budget: Duration,
     /// Held before each store write (a debug-build fault; see [`crate::config::Faults`]).
     write_delay: Option<Duration>,
+    /// The robot layers every preparation starts from.
+    layers: Arc<layers::Layers>,
+    /// Set at shutdown: background tables stop.
+    stopping: Arc<AtomicBool>,
 }
 
 /// How a request's preparation stands once it has been looked up or started.
@@ -159,6 +164,8 @@ impl Scenes {
                 .store_write_delay_ms
                 .filter(|_| cfg!(debug_assertions))
                 .map(Duration::from_millis),
+            layers: Arc::new(layers::Layers::new(layers::DEFAULT_CAPACITY)),
+            stopping: Arc::default(),
         })
     }
 
@@ -353,10 +360,11 @@ impl Scenes {
         let seed = scene.params().seed;
         let lane = cost::lane(cost::estimate_ms(&input.canonical));
         let budget = self.budget;
+        let layers = self.layers.clone();
         let outcome = self
             .pool
             .run(lane, seed, move || {
-                prepare_blocking(store.as_deref(), scene, cancel, budget)
+                prepare_blocking(store.as_deref(), &layers, scene, cancel, budget)
             })
             .await
             .unwrap_or_else(|e| Err(Failure::Internal(e)));
@@ -381,7 +389,17 @@ impl Scenes {
             }
             _ => None,
         };
+        let untabled = match &result {
+            Ok((p, _)) if !p.roadmap().has_tables() => Some(p.clone()),
+            _ => None,
+        };
         flight.finish(result);
+        // The tables, in the background: answers search the graph until they are ready.
+        let tabled = match untabled {
+            Some(p) => self.tables(&id, p).await,
+            None => None,
+        };
+        let to_save = to_save.map(|(pending, p, store)| (pending, tabled.unwrap_or(p), store));
         if let Some((pending, prepared, store)) = to_save {
             let canonical = input.canonical;
             let (written, gone) = (store.clone(), id.clone());
@@ -391,9 +409,12 @@ impl Scenes {
                 if let Some(delay) = delay {
                     std::thread::sleep(delay);
                 }
-                let stats = convert::stats(prepared.roadmap().stats());
                 let id = prepared.scene().hash().id();
-                written.save(&canonical, prepared.scene(), prepared.roadmap(), &stats);
+                // Without its tables (they failed or were skipped) it is not stored.
+                if prepared.roadmap().has_tables() {
+                    let stats = convert::stats(prepared.roadmap().stats());
+                    written.save(&canonical, prepared.scene(), prepared.roadmap(), &stats);
+                }
                 // Within the store's budget, sparing this scene and those being prepared
                 // (a load racing the deletion would read as a `DELETE`) or written.
                 written.evict(|k| k == id || scenes.in_flight(k));
@@ -405,6 +426,53 @@ impl Scenes {
                 tracing::error!(scene_id = %id, error = %e, "the store write failed");
             }
         }
+    }
+
+    /// Computes the tables of `prepared` (scene `id`, published without them) in the
+    /// background lane and puts the result in its place; the tabled scene, or `None` when
+    /// they were given up (newer scenes queued theirs), stopped (shutdown, build budget) or the
+    /// scene left memory meanwhile.
+    async fn tables(&self, id: &str, prepared: Arc<Prepared>) -> Option<Arc<Prepared>> {
+        let started = Instant::now();
+        let term = Termination::never()
+            .with_cancel(self.stopping.clone())
+            .with_deadline(started + self.budget);
+        let work = prepared.clone();
+        let outcome = self.pool.run_tables(move || work.with_tables(&term)).await;
+        let tabled = match outcome {
+            None => {
+                self.metrics.build("tables_skipped", started.elapsed());
+                tracing::info!(scene_id = %id, "background tables given up: newer scenes queued theirs");
+                return None;
+            }
+            Some(Ok(Ok(p))) => Arc::new(p),
+            Some(Ok(Err(e))) => {
+                self.metrics.build("tables_stopped", started.elapsed());
+                tracing::info!(scene_id = %id, error = %e, "background tables stopped");
+                return None;
+            }
+            Some(Err(e)) => {
+                self.metrics.build("tables_stopped", started.elapsed());
+                tracing::warn!(scene_id = %id, error = %e, "background tables failed");
+                return None;
+            }
+        };
+        let bytes = tabled.bytes() as u64;
+        let mut registry = self.write();
+        let writer = &self.writer;
+        let evicted = registry.upgrade(id, &prepared, tabled.clone(), bytes, |k| {
+            k == id || writer.is_writing(k)
+        })?;
+        for (key, bytes) in evicted {
+            self.metrics.cache(CacheEvent::Eviction);
+            tracing::info!(scene_id = %key, bytes, "evicted from memory");
+        }
+        self.metrics
+            .cache_size(registry.bytes(), registry.ready_count());
+        drop(registry);
+        self.metrics.build("tables", started.elapsed());
+        tracing::info!(scene_id = %id, ms = started.elapsed().as_millis() as u64, "tables ready");
+        Some(tabled)
     }
 
     /// Records the end of a preparation in the registry; the result for the waiters, and
@@ -653,6 +721,7 @@ impl Scenes {
 
     /// Cancels every build in progress (shutdown).
     pub fn cancel_builds(&self) {
+        self.stopping.store(true, Ordering::Relaxed);
         for f in self.read().flights() {
             f.cancel();
         }
@@ -665,9 +734,11 @@ impl Scenes {
     }
 }
 
-/// Store first, then build (blocking), the build stopped past `budget`.
+/// Store first, then the robot layer (cached, else built) and the scene layer over it
+/// (blocking; the tables follow in the background), stopped past `budget`.
 fn prepare_blocking(
     store: Option<&Store>,
+    layers: &layers::Layers,
     scene: armplan_core::scene::Scene,
     cancel: Arc<AtomicBool>,
     budget: Duration,
@@ -685,7 +756,15 @@ fn prepare_blocking(
     let term = Termination::never()
         .with_cancel(cancel.clone())
         .with_deadline(started + budget);
-    match Prepared::build(scene, &term) {
+    let prepared = layers.get(&scene, &term).and_then(|start| {
+        let parent = start.parent.as_deref();
+        let p = Prepared::from_layer(scene.clone(), start.layer, parent, &term)?;
+        if let Some((_, scene_layer)) = p.layers() {
+            layers.remember(&scene, scene_layer.clone());
+        }
+        Ok(p)
+    });
+    match prepared {
         Ok(p) => Ok((p, CacheOutcome::Built)),
         Err(_) if cancel.load(Ordering::Relaxed) => Err(Failure::Cancelled),
         Err(PrepareError::Build(BuildError::Cancelled)) if started.elapsed() >= budget => {
@@ -719,7 +798,13 @@ mod tests {
     #[test]
     fn a_build_past_its_budget_is_stopped_and_fails_naming_the_budget() {
         let cancel = Arc::new(AtomicBool::new(false));
-        match prepare_blocking(None, paper(300).scene, cancel, Duration::ZERO) {
+        match prepare_blocking(
+            None,
+            &layers::Layers::new(1),
+            paper(300).scene,
+            cancel,
+            Duration::ZERO,
+        ) {
             Err(Failure::Build(reason)) => {
                 assert!(reason.contains("build budget of 0 ms"), "{reason}");
             }
@@ -727,14 +812,26 @@ mod tests {
             Ok(_) => panic!("a zero budget let the build finish"),
         }
         let cancel = Arc::new(AtomicBool::new(false));
-        let built = prepare_blocking(None, paper(100).scene, cancel, Duration::from_secs(600));
+        let built = prepare_blocking(
+            None,
+            &layers::Layers::new(1),
+            paper(100).scene,
+            cancel,
+            Duration::from_secs(600),
+        );
         assert!(matches!(built, Ok((_, CacheOutcome::Built))));
     }
 
     #[test]
     fn a_cancelled_build_is_cancelled_not_failed() {
         let cancel = Arc::new(AtomicBool::new(true));
-        let r = prepare_blocking(None, paper(300).scene, cancel, Duration::ZERO);
+        let r = prepare_blocking(
+            None,
+            &layers::Layers::new(1),
+            paper(300).scene,
+            cancel,
+            Duration::ZERO,
+        );
         assert!(matches!(r, Err(Failure::Cancelled)));
     }
 }

@@ -49,7 +49,24 @@ pub struct BuildPool {
     running: AtomicUsize,
     faults: Faults,
     threads: Option<Arc<rayon::ThreadPool>>,
+    /// The background tables: one at a time, on threads of their own at the lowest
+    /// priority, at most [`MAX_TABLES_QUEUED`] waiting.
+    tables_slot: Arc<Semaphore>,
+    tables_queued: Arc<AtomicUsize>,
+    /// Tickets handed to background table jobs, in order.
+    tables_issued: AtomicUsize,
+    tables_threads: Option<Arc<rayon::ThreadPool>>,
 }
+
+/// Background table computations that may wait for their slot. The newest win: a job
+/// that reaches the slot after more than this many newer jobs were queued gives up (its
+/// scene keeps answering by graph search until it is prepared again), so a burst of scene
+/// changes computes the tables of the latest ones, not of the first.
+pub const MAX_TABLES_QUEUED: usize = 4;
+
+/// Niceness of the background tables' threads: below the builds', so that a scene being
+/// prepared (milliseconds, a request waiting) takes the CPU from tables (a second).
+pub const TABLES_NICENESS: i32 = 19;
 
 /// One admitted preparation; it stops counting when dropped.
 pub struct Admission(Arc<AtomicUsize>);
@@ -72,7 +89,45 @@ impl BuildPool {
             running: AtomicUsize::new(0),
             faults: limits.faults,
             threads: build_threads(),
+            tables_slot: Arc::new(Semaphore::new(1)),
+            tables_queued: Arc::default(),
+            tables_issued: AtomicUsize::new(0),
+            tables_threads: threads("armplan-tables", 0),
         }
+    }
+
+    /// Runs `work` (a scene's all-pairs tables) in the background lane: one at a time, on
+    /// the tables threads. `None` when it was given up: more than [`MAX_TABLES_QUEUED`]
+    /// newer jobs were queued while it waited.
+    ///
+    /// # Errors
+    /// As [`Self::run`].
+    pub async fn run_tables<T: Send + 'static>(
+        &self,
+        work: impl FnOnce() -> T + Send + 'static,
+    ) -> Option<Result<T, String>> {
+        let ticket = self.tables_issued.fetch_add(1, Ordering::AcqRel);
+        self.tables_queued.fetch_add(1, Ordering::AcqRel);
+        let slot = self.tables_slot.clone().acquire_owned().await;
+        self.tables_queued.fetch_sub(1, Ordering::AcqRel);
+        let newer = self.tables_issued.load(Ordering::Acquire) - ticket - 1;
+        if newer > MAX_TABLES_QUEUED {
+            return None;
+        }
+        let slot = match slot {
+            Ok(slot) => slot,
+            Err(e) => return Some(Err(e.to_string())),
+        };
+        let threads = self.tables_threads.clone();
+        let joined = tokio::task::spawn_blocking(move || {
+            let _slot = slot;
+            match threads {
+                Some(pool) => pool.install(work),
+                None => work(),
+            }
+        })
+        .await;
+        Some(joined.map_err(|e| format!("the tables task failed: {e}")))
     }
 
     /// Admits one more preparation, or refuses it with the pool's capacity when
@@ -137,6 +192,11 @@ impl BuildPool {
         self.running.load(Ordering::Relaxed)
     }
 
+    /// Background table jobs waiting for their slot.
+    pub fn tables_waiting(&self) -> usize {
+        self.tables_queued.load(Ordering::Relaxed)
+    }
+
     /// Preparations admitted and not finished.
     pub fn pending(&self) -> usize {
         self.pending.load(Ordering::Relaxed)
@@ -146,22 +206,27 @@ impl BuildPool {
 /// The build threads (see [`BUILD_NICENESS`]); `None` (the global pool, normal
 /// priority) if they cannot be made.
 fn build_threads() -> Option<Arc<rayon::ThreadPool>> {
+    threads("armplan-build", 22)
+}
+
+/// A pool of one thread per core named `name-i` at crate priority `value` (0..=99, which
+/// the crate maps onto niceness 19..=-20: 22 is niceness 10, 0 niceness 19).
+fn threads(name: &'static str, value: u8) -> Option<Arc<rayon::ThreadPool>> {
     rayon::ThreadPoolBuilder::new()
-        .thread_name(|i| format!("armplan-build-{i}"))
-        .start_handler(|_| lower_priority())
+        .thread_name(move |i| format!("{name}-{i}"))
+        .start_handler(move |_| lower_priority(value))
         .build()
         .map(Arc::new)
         .map_err(
-            |e| tracing::warn!(error = %e, "no build thread pool; builds run at normal priority"),
+            |e| tracing::warn!(error = %e, pool = name, "no thread pool; its work runs at normal priority"),
         )
         .ok()
 }
 
-/// Lowers the calling thread's priority to [`BUILD_NICENESS`].
-fn lower_priority() {
+/// Lowers the calling thread's priority to crate priority `value` (see [`threads`]).
+fn lower_priority(value: u8) {
     use thread_priority::{ThreadPriority, ThreadPriorityValue};
-    // The crate maps its 0..=99 onto niceness 19..=-20: 22 is niceness 10.
-    let value = ThreadPriorityValue::try_from(22u8).expect("22 is in 0..=99");
+    let value = ThreadPriorityValue::try_from(value).expect("the value is in 0..=99");
     if let Err(e) =
         thread_priority::set_current_thread_priority(ThreadPriority::Crossplatform(value))
     {
@@ -213,6 +278,12 @@ mod tests {
         assert_eq!(pool.current_num_threads(), rayon::current_num_threads());
         let in_pool = pool.install(|| rayon::broadcast(|_| niceness().unwrap()));
         assert!(in_pool.iter().all(|&n| n == BUILD_NICENESS), "{in_pool:?}");
+        let tables = threads("armplan-tables", 0).expect("a tables pool");
+        let in_tables = tables.install(|| rayon::broadcast(|_| niceness().unwrap()));
+        assert!(
+            in_tables.iter().all(|&n| n == TABLES_NICENESS),
+            "{in_tables:?}"
+        );
         assert_eq!(
             niceness(),
             Some(normal),

@@ -202,6 +202,25 @@ impl<P, F> Registry<P, F> {
     /// Records that the last build of `id` failed for `reason`, then forgets the oldest
     /// failures while more than [`MAX_FAILED`] are remembered or their definitions take
     /// more than [`MAX_FAILED_DEFINITION_BYTES`] (so the newest is forgotten only if it
+    /// Replaces the ready `old` of `id` by `new` (the same scene, its tables computed),
+    /// keeping its definition and use stamps' order; `None` (nothing changed) unless `id`
+    /// is ready with `old` itself (a scene deleted, evicted or prepared again meanwhile is
+    /// left alone). Evicts as [`Self::publish`] does.
+    pub fn upgrade(
+        &mut self,
+        id: &str,
+        old: &Arc<P>,
+        new: Arc<P>,
+        bytes: u64,
+        pinned: impl Fn(&str) -> bool,
+    ) -> Option<Vec<(String, u64)>> {
+        let (scene, loaded) = match self.entries.get(id) {
+            Some(Entry::Ready(r)) if Arc::ptr_eq(&r.prepared, old) => (r.scene.clone(), r.loaded),
+            _ => return None,
+        };
+        Some(self.publish(id, new, scene, loaded, bytes, pinned))
+    }
+
     /// alone is over the bound).
     pub fn fail(&mut self, id: &str, reason: String, scene: Arc<wire::Scene>, at: Instant) {
         let bytes = definition_bytes(&scene);

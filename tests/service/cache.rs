@@ -107,6 +107,8 @@ async fn the_least_recently_used_scene_is_evicted_under_a_small_budget() {
         call(&app, "POST", "/v1/plan", Some(&plan(&b))).await.body["cache"],
         "built"
     );
+    // b's tables (computed in the background) are what no longer fit beside a.
+    assert!(state.scenes().flush(Duration::from_secs(30)).await);
     assert_eq!(state.scenes().ready_count(), 1, "a was evicted");
     assert!(state.scenes().bytes() <= 3_500_000);
     let text = call(&app, "GET", "/metrics", None).await.body;

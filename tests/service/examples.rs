@@ -239,12 +239,15 @@ fn check(file: &str, reply: &Reply, status: StatusCode, failures: &mut Vec<Strin
 }
 
 /// Polls `GET /v1/scenes/{id}` until its status is not `building`.
+/// The scene's state once it is no longer building and, when ready, once its tables
+/// (computed in the background) are too: the examples document answers from the tables.
 async fn settled(app: &Router, id: &str) -> Value {
     let deadline = Instant::now() + Duration::from_secs(600);
     loop {
         let r = call(app, "GET", &format!("/v1/scenes/{id}"), None).await;
         assert_eq!(r.status, StatusCode::OK, "{:?}", r.body);
-        if r.body["status"] != "building" {
+        let tabled = r.body["stats"]["table_bytes"].as_u64() > Some(0);
+        if r.body["status"] == "failed" || (r.body["status"] == "ready" && tabled) {
             return r.body;
         }
         assert!(Instant::now() < deadline, "{id} still building");

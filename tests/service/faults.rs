@@ -126,11 +126,13 @@ impl Drop for Server {
     }
 }
 
+/// Waits until scene `id` is ready with its tables (computed in the background after it
+/// is ready, and only then stored).
 async fn wait_ready(server: &Server, id: &str) {
     let deadline = Instant::now() + Duration::from_secs(120);
     loop {
         let (_, body) = server.call("GET", &format!("/v1/scenes/{id}"), None).await;
-        if body["status"] == "ready" {
+        if body["status"] == "ready" && body["stats"]["table_bytes"].as_u64() > Some(0) {
             return;
         }
         assert!(Instant::now() < deadline, "{id} never became ready");

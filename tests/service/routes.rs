@@ -35,6 +35,13 @@ async fn scenes_plan_batch_export_and_delete() {
     assert_eq!(ready.body["status"], "ready");
     assert!(ready.body["stats"]["nodes"].as_u64().unwrap() > 0);
 
+    // Ready at once; the tables follow in the background.
+    assert!(
+        state
+            .scenes()
+            .flush(std::time::Duration::from_secs(60))
+            .await
+    );
     let status = call(&app, "GET", &format!("/v1/scenes/{id}"), None).await;
     assert_eq!(status.status, 200);
     assert_eq!(status.body["status"], "ready");
@@ -290,6 +297,15 @@ async fn table_path_queries_on(
     use armplan_core::termination::Termination;
     let created = call(app, "POST", "/v1/scenes", Some(&scene)).await;
     let id = created.body["scene_id"].as_str().unwrap().to_owned();
+    // The tables: answers read from them are the core's, to the bit (a search of the
+    // graph before them finds the same path up to ties).
+    for _ in 0..3000 {
+        let got = call(app, "GET", &format!("/v1/scenes/{id}"), None).await;
+        if got.body["stats"]["table_bytes"].as_u64() > Some(0) {
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+    }
     let wire: armplan_api::Scene = serde_json::from_value(scene.clone()).unwrap();
     let input =
         armplan::convert::scene(&wire, "", &armplan::config::Limits::default(), u64::MAX).unwrap();

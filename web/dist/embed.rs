@@ -2,18 +2,18 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
-        "assets/index-B0QOrnSr.js",
-        "\"4df61b934324c10cd4cf191fd98174ef\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-B0QOrnSr.js")),
-    ),
-    (
         "assets/index-COyN0fGY.css",
         "\"00adb86bb45d1420ff9c22ea31885303\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-COyN0fGY.css")),
     ),
     (
+        "assets/index-DuEjX1ki.js",
+        "\"cf1b7ca44a6180e587e65a422a2481bf\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-DuEjX1ki.js")),
+    ),
+    (
         "index.html",
-        "\"0acbddf00bb44363c2068ee8cec22553\"",
+        "\"7e0c3c19248eddb60a9b212f32242625\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]

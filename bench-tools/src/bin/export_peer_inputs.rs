@@ -213,7 +213,12 @@ fn queries(checker: &CollisionChecker, count: usize, seed: u64) -> Vec<(Vec<Real
 /// A roadmap graph of exactly `n` nodes: a roadmap of the paper scene whose node count
 /// reaches `n`, cut to its first `n` nodes (nodes are point-major, so this drops the last
 /// few points) and the edges among them.
-fn graph_of_size(checker: &CollisionChecker, n: usize, seed: u64) -> (usize, Vec<(u32, u32, f32)>) {
+fn graph_of_size(
+    checker: &CollisionChecker,
+    obstacles: &[armplan_core::scene::Obstacle],
+    n: usize,
+    seed: u64,
+) -> (usize, Vec<(u32, u32, f32)>) {
     let mut samples = (n / 2 + n / 50 + 8).max(8);
     loop {
         let params = RoadmapParams {
@@ -221,7 +226,8 @@ fn graph_of_size(checker: &CollisionChecker, n: usize, seed: u64) -> (usize, Vec
             seed,
             ..Default::default()
         };
-        let rm = roadmap::build(checker, &params, &Termination::never()).expect("roadmap");
+        let rm =
+            roadmap::build(checker, obstacles, &params, &Termination::never()).expect("roadmap");
         if rm.node_count() >= n {
             let edges = rm
                 .edges()
@@ -365,7 +371,7 @@ fn export(o: &Options) -> Result<(), Error> {
     // All-pairs graphs of exact sizes, our tables and timings.
     let mut apsp = Vec::new();
     for &size in &o.apsp_sizes {
-        let (samples, edges) = graph_of_size(&checker, size, o.seed);
+        let (samples, edges) = graph_of_size(&checker, scene.obstacles(), size, o.seed);
         let graph = Graph::from_edges(size, &edges)?;
         let term = Termination::never();
         let fw = all_pairs::compute(&graph, Engine::FloydWarshall, &term)?;

@@ -26,6 +26,7 @@ use crate::geometry::{Obstacle, ObstacleError};
 use crate::math::{Isometry3, Point3, Real, Vector3};
 use crate::robot::body::Posture;
 use crate::robot::{PairGroup, Robot, SelfPair, Shape, ShapeGeometry};
+pub(crate) use body::segment_box_distance;
 use body::{Body, segment_aabb, segment_segment_distance};
 use parry3d::shape::SharedShape;
 use std::cell::RefCell;
@@ -86,6 +87,9 @@ pub struct CollisionChecker {
     // Per shape: the radius of a ball about its posture point (`Posture::a`) containing
     // it (solids; capsules are bounded on the fly).
     solid_reach: Vec<Real>,
+    /// Whether the robot's self-collision pairs are checked (false only for the
+    /// one-obstacle checkers of [`Self::obstacle_only`]).
+    self_collision: bool,
 }
 
 /// A robot shape in parry3d's form: the shape and its pose in the robot shape's frame.
@@ -203,6 +207,41 @@ impl CollisionChecker {
             inflated,
             solids,
             solid_reach,
+            self_collision: true,
+        })
+    }
+
+    /// The same robot with no obstacles: only self-collision is checked (the robot layer
+    /// of a roadmap, [`crate::roadmap::RobotLayer`]).
+    pub fn robot_only(&self) -> Self {
+        Self {
+            bodies: Vec::new(),
+            ..self.clone()
+        }
+    }
+
+    /// The same robot against obstacle `k` alone, self-collision not checked: a motion or
+    /// configuration is valid in the whole world exactly when the robot-only checker and
+    /// every one-obstacle checker pass it (the scene layer,
+    /// [`crate::roadmap::SceneLayer`]).
+    ///
+    /// # Panics
+    /// If `k` is not an obstacle index.
+    pub fn obstacle_only(&self, k: usize) -> Self {
+        Self {
+            bodies: vec![self.bodies[k].clone()],
+            self_collision: false,
+            ..self.clone()
+        }
+    }
+
+    /// The box that holds obstacle `k` (`None`: unbounded, a half-space).
+    pub(crate) fn obstacle_box(&self, k: usize) -> Option<([Real; 3], [Real; 3])> {
+        self.bodies[k].aabb.map(|b| {
+            (
+                [b.mins.x, b.mins.y, b.mins.z],
+                [b.maxs.x, b.maxs.y, b.maxs.z],
+            )
         })
     }
 
@@ -255,7 +294,7 @@ impl CollisionChecker {
                 }
             }
         }
-        self.pairs_apart(p)
+        !self.self_collision || self.pairs_apart(p)
     }
 
     /// Whether shape `s` (inflated by the margin) touches `obstacle` in posture `p`.
@@ -343,9 +382,12 @@ impl CollisionChecker {
             let n = self.inflated.len();
             let mut out = vec![0.0; n];
             let world = self.shape_clearances(p, &vec![Real::INFINITY; n], &mut out);
-            self.robot
-                .body()
-                .pairs()
+            let pairs = if self.self_collision {
+                self.robot.body().pairs()
+            } else {
+                &[]
+            };
+            pairs
                 .iter()
                 .map(|pair| self.pair_distance(p, pair))
                 .fold(world, Real::min)

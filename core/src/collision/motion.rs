@@ -73,7 +73,11 @@ impl CollisionChecker {
             .iter()
             .map(|p| (p.first..p.last).map(|j| dq[j] * body.reach(j, p.b)).sum())
             .collect();
-        let groups = body.groups();
+        let groups = if self.self_collision {
+            body.groups()
+        } else {
+            &[]
+        };
         let group_bound: Vec<Real> = groups
             .iter()
             .map(|g| {

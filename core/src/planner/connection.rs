@@ -33,7 +33,9 @@ pub(super) fn roadmap_path(
     stats: &mut PlanStats,
     term: &Termination,
 ) -> Option<RoadmapPath> {
-    let tables = prep.roadmap.tables();
+    let Some(tables) = prep.roadmap.tables() else {
+        return searched_path(prep, s, g, stats, term);
+    };
     let mut pairs: Vec<(f32, u32, u32)> =
         Vec::with_capacity(s.candidates.len() * g.candidates.len());
     for (i, a) in s.candidates.iter().enumerate() {
@@ -104,6 +106,134 @@ pub(super) fn roadmap_path(
         });
     }
     None
+}
+
+/// [`roadmap_path`] without tables (a scene whose tables are still being computed): every
+/// candidate's connection is certified first, then one multi-source Dijkstra over the
+/// roadmap graph, from the connected start candidates (each at its estimate), finds the
+/// connected goal candidate of least `estimate + distance + estimate`: the pair the
+/// tables would have chosen among the connected ones (ties aside).
+///
+/// # Complexity
+/// One certified connection per candidate, then `O((V + E) log V)` at most (the search
+/// stops once no node can lead to a better total).
+fn searched_path(
+    prep: &Prepared,
+    s: &Resolved,
+    g: &Resolved,
+    stats: &mut PlanStats,
+    term: &Termination,
+) -> Option<RoadmapPath> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    #[derive(PartialEq)]
+    struct Key(f32);
+    impl Eq for Key {}
+    impl PartialOrd for Key {
+        fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for Key {
+        fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+            self.0.total_cmp(&o.0)
+        }
+    }
+    let connected = |r: &Resolved, stats: &mut PlanStats| -> Vec<Option<Option<Joints>>> {
+        r.candidates
+            .iter()
+            .map(|c| connect(prep, c, r.fixed.is_some(), stats))
+            .collect()
+    };
+    let s_ok = connected(s, stats);
+    if term.should_stop() {
+        stats.timed_out = true;
+        return None;
+    }
+    let g_ok = connected(g, stats);
+    let graph = prep.roadmap.graph();
+    let n = graph.n();
+    // Per node: the best connected goal candidate ending there.
+    let mut goal_at: Vec<(f32, u32)> = vec![(f32::INFINITY, u32::MAX); n];
+    let mut least_goal = f32::INFINITY;
+    for (j, (c, ok)) in g.candidates.iter().zip(&g_ok).enumerate() {
+        let slot = &mut goal_at[c.node as usize];
+        if ok.is_some() && c.estimate < slot.0 {
+            *slot = (c.estimate, j as u32);
+            least_goal = least_goal.min(c.estimate);
+        }
+    }
+    let mut dist = vec![f32::INFINITY; n];
+    let mut parent = vec![u32::MAX; n];
+    let mut source = vec![u32::MAX; n];
+    let mut heap = BinaryHeap::new();
+    for (i, (c, ok)) in s.candidates.iter().zip(&s_ok).enumerate() {
+        let u = c.node as usize;
+        if ok.is_some() && c.estimate < dist[u] {
+            dist[u] = c.estimate;
+            source[u] = i as u32;
+            heap.push(Reverse((Key(c.estimate), c.node)));
+        }
+    }
+    let mut best: (f32, u32) = (f32::INFINITY, u32::MAX);
+    while let Some(Reverse((Key(d), u))) = heap.pop() {
+        if d > dist[u as usize] {
+            continue;
+        }
+        if d + least_goal >= best.0 {
+            break;
+        }
+        let (ge, _) = goal_at[u as usize];
+        if d + ge < best.0 {
+            best = (d + ge, u);
+        }
+        for (v, w) in graph.neighbors(u) {
+            let nd = d + w;
+            if nd < dist[v as usize] {
+                dist[v as usize] = nd;
+                parent[v as usize] = u;
+                source[v as usize] = source[u as usize];
+                heap.push(Reverse((Key(nd), v)));
+            }
+        }
+    }
+    stats.pairs_tried += 1;
+    let end = best.1;
+    if end == u32::MAX {
+        return None;
+    }
+    let (i, j) = (
+        source[end as usize] as usize,
+        goal_at[end as usize].1 as usize,
+    );
+    let (a, b) = (&s.candidates[i], &g.candidates[j]);
+    let mut nodes = vec![end];
+    while let Some(&u) = nodes.last() {
+        let p = parent[u as usize];
+        if p == u32::MAX {
+            break;
+        }
+        nodes.push(p);
+    }
+    nodes.reverse();
+    let (via_a, via_b) = (s_ok[i].flatten(), g_ok[j].flatten());
+    let mut path = Vec::with_capacity(nodes.len() + 4);
+    path.push(a.config);
+    path.extend(via_a);
+    let first = path.len();
+    path.extend(
+        nodes
+            .iter()
+            .map(|&n| Joints::from_slice(prep.roadmap.node_config(n as usize))),
+    );
+    let last = path.len() - 1;
+    path.extend(via_b);
+    path.push(b.config);
+    let known = f64::from(dist[end as usize] - a.estimate);
+    Some(RoadmapPath {
+        waypoints: path,
+        nodes: (first, last, known),
+    })
 }
 
 /// Certifies the connection between a candidate configuration and its node: directly, or

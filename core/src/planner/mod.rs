@@ -24,7 +24,7 @@ use std::sync::Arc;
 use crate::collision::{CollisionChecker, CollisionError};
 use crate::defaults;
 use crate::math::Real;
-use crate::roadmap::{self, BuildError, Roadmap};
+use crate::roadmap::{self, BuildError, Roadmap, RobotLayer, SceneLayer};
 use crate::robot::ik::{Elbow, PoseTolerance, Shoulder, Solver};
 use crate::scene::Scene;
 use crate::spatial::{ConfigIndex, PointIndex};
@@ -144,6 +144,9 @@ pub struct Prepared {
     solver: Solver,
     /// Per joint, its largest reach over the robot's shapes ([`crate::robot::Robot::reach`]).
     reach: Vec<Real>,
+    /// The layers it was prepared from ([`Prepared::from_layer`]); none when built whole or
+    /// loaded.
+    layers: Option<(Arc<RobotLayer>, Arc<SceneLayer>)>,
 }
 
 impl std::fmt::Debug for Prepared {
@@ -163,7 +166,7 @@ impl Prepared {
     /// [`PrepareError`].
     pub fn build(scene: Scene, term: &Termination) -> Result<Self, PrepareError> {
         let checker = scene.checker()?;
-        let roadmap = roadmap::build(&checker, scene.params(), term)?;
+        let roadmap = roadmap::build(&checker, scene.obstacles(), scene.params(), term)?;
         Self::assemble(scene, checker, roadmap)
     }
 
@@ -177,6 +180,72 @@ impl Prepared {
             return Err(PrepareError::Mismatch("dof"));
         }
         Self::assemble(scene, checker, roadmap)
+    }
+
+    /// Prepares `scene` from its robot layer (built for `scene.layer_key()`): the scene
+    /// layer, repaired from `parent` (the scene layer of another scene over the same robot
+    /// layer) when given, and the graph it leaves, without tables: queries search the graph
+    /// ([`Roadmap::has_tables`]) until [`Self::with_tables`] replaces it.
+    ///
+    /// # Errors
+    /// [`PrepareError::Collision`] if the scene's world cannot be built,
+    /// [`PrepareError::Mismatch`] if the layer is of another dimension,
+    /// [`BuildError::Blocked`] when the obstacles block every node,
+    /// [`BuildError::Cancelled`] when `term` fires.
+    ///
+    /// # Complexity
+    /// Per obstacle not in `parent`, the certified checks of the items its box reaches
+    /// ([`SceneLayer`]); then `O(nodes + edges)` and the indexes `O(nodes log nodes)`.
+    pub fn from_layer(
+        scene: Scene,
+        layer: Arc<RobotLayer>,
+        parent: Option<&SceneLayer>,
+        term: &Termination,
+    ) -> Result<Self, PrepareError> {
+        let checker = scene.checker()?;
+        if layer.dof() != scene.robot().dof() {
+            return Err(PrepareError::Mismatch("dof"));
+        }
+        let obstacles = scene.obstacles();
+        let scene_layer = match parent {
+            Some(p) => SceneLayer::repair(p, &layer, &checker, obstacles, term),
+            None => SceneLayer::new(&layer, &checker, obstacles, term),
+        }
+        .map_err(|_| BuildError::Cancelled)?;
+        let roadmap = Roadmap::from_layers(&layer, &scene_layer, scene.params().engine)
+            .map_err(BuildError::Graph)?;
+        if roadmap.node_count() == 0 {
+            return Err(BuildError::Blocked {
+                nodes: layer.node_count(),
+            }
+            .into());
+        }
+        let mut prepared = Self::assemble(scene, checker, roadmap)?;
+        prepared.layers = Some((layer, Arc::new(scene_layer)));
+        Ok(prepared)
+    }
+
+    /// This scene with its all-pairs tables computed (the same graph, layers kept).
+    ///
+    /// # Errors
+    /// [`BuildError::Cancelled`] when `term` fires; [`BuildError::Tables`].
+    ///
+    /// # Complexity
+    /// That of [`Roadmap::compute_tables`].
+    pub fn with_tables(&self, term: &Termination) -> Result<Self, PrepareError> {
+        let roadmap = self
+            .roadmap
+            .clone()
+            .compute_tables(self.scene.params().engine, term)?;
+        let mut prepared = Self::assemble(self.scene.clone(), self.checker.clone(), roadmap)?;
+        prepared.layers = self.layers.clone();
+        Ok(prepared)
+    }
+
+    /// The robot layer and scene layer it was prepared from, if it was
+    /// ([`Self::from_layer`]).
+    pub fn layers(&self) -> Option<(&Arc<RobotLayer>, &Arc<SceneLayer>)> {
+        self.layers.as_ref().map(|(r, s)| (r, s))
     }
 
     fn assemble(
@@ -223,6 +292,7 @@ impl Prepared {
             first_node,
             solver,
             reach,
+            layers: None,
         })
     }
 
@@ -243,7 +313,8 @@ impl Prepared {
 
     /// Heap bytes held (roadmap, tables, indices).
     pub fn bytes(&self) -> usize {
-        self.roadmap.bytes()
+        self.layers.as_ref().map_or(0, |(_, s)| s.bytes())
+            + self.roadmap.bytes()
             + self.first_node.len() * 4
             + self.roadmap.points().len() * 40
             + self.configs.len() * (crate::math::MAX_DOF + 1) * 8

@@ -11,14 +11,22 @@
 mod builder;
 mod continuation;
 mod params;
+mod robot_layer;
+mod scene_layer;
 pub mod storage;
+mod swept;
 
 pub(crate) use builder::trace_length_from;
 pub use builder::{BuildError, build, trace_length};
 pub use params::{MAX_PHI_GRID, MAX_SHEETS, ParamsError, RoadmapParams, max_nodes};
+pub use robot_layer::{LayerStats, RobotLayer};
+pub use scene_layer::{Cancelled, SceneLayer, SceneLayerStats};
 
-use crate::all_pairs::AllPairs;
+use crate::all_pairs::{self, AllPairs, AllPairsError, Engine, Graph, GraphError};
 use crate::math::Real;
+use crate::termination::Termination;
+use robot_layer::EdgeKind;
+use std::time::Instant;
 
 /// Build statistics, reported per build.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -51,6 +59,10 @@ pub struct BuildStats {
     pub engine: &'static str,
     /// Candidate draws of the sampler.
     pub sample_attempts: u64,
+    /// Nodes of the robot layer the obstacles block (not in the graph).
+    pub blocked_nodes: usize,
+    /// Edges of the robot layer the obstacles block (not in the graph).
+    pub blocked_edges: usize,
     /// Wall time per stage, milliseconds.
     pub timing_ms: StageTimes,
 }
@@ -66,13 +78,17 @@ pub struct StageTimes {
     pub continuation: f64,
     /// Edge checks (certified motions) and weights.
     pub edges: f64,
+    /// The scene layer: what the obstacles block, checked near each obstacle.
+    pub scene: f64,
     /// All-pairs tables.
     pub tables: f64,
     /// Whole build.
     pub total: f64,
 }
 
-/// A prepared roadmap: immutable once built or loaded.
+/// A prepared roadmap: the graph a scene leaves of its robot layer, with its all-pairs
+/// tables once they are computed ([`Roadmap::compute_tables`]; until then queries search
+/// the graph). Immutable once built or loaded.
 #[derive(Clone, Debug)]
 pub struct Roadmap {
     dof: usize,
@@ -81,11 +97,139 @@ pub struct Roadmap {
     node_sheet: Vec<u8>,
     node_configs: Vec<Real>,
     edges: Vec<(u32, u32, f32)>,
-    tables: AllPairs,
+    graph: Graph,
+    tables: Option<AllPairs>,
     stats: BuildStats,
 }
 
 impl Roadmap {
+    /// The graph that `scene` leaves of `layer`: the nodes and edges no obstacle blocks,
+    /// renumbered in order (still point-major), without tables (`engine`, resolved on the
+    /// graph, is the one the stats name for them).
+    ///
+    /// # Errors
+    /// [`GraphError`] (a bug: weights are positive by construction).
+    ///
+    /// # Complexity
+    /// `O(nodes + edges)`, then the components `O(nodes + edges)`.
+    pub fn from_layers(
+        layer: &RobotLayer,
+        scene: &SceneLayer,
+        engine: Engine,
+    ) -> Result<Self, GraphError> {
+        let t = Instant::now();
+        let dof = layer.dof;
+        let mut renumber = vec![u32::MAX; layer.node_count()];
+        let (mut node_point, mut node_sheet, mut node_configs) =
+            (Vec::new(), Vec::new(), Vec::new());
+        for (n, slot) in renumber.iter_mut().enumerate() {
+            if !scene.node_blocked(n) {
+                *slot = node_point.len() as u32;
+                node_point.push(layer.node_point[n]);
+                node_sheet.push(layer.node_sheet[n]);
+                node_configs.extend_from_slice(layer.node_config(n));
+            }
+        }
+        let (mut edges, mut self_motion_edges, mut joint_layer_edges) = (Vec::new(), 0, 0);
+        for (e, &(a, b, w)) in layer.edges.iter().enumerate() {
+            let (ra, rb) = (renumber[a as usize], renumber[b as usize]);
+            if scene.edge_blocked(e) || ra == u32::MAX || rb == u32::MAX {
+                continue;
+            }
+            edges.push((ra, rb, w));
+            match layer.edge_kind[e] {
+                EdgeKind::SelfMotion => self_motion_edges += 1,
+                EdgeKind::JointLayer => joint_layer_edges += 1,
+                EdgeKind::Delaunay => {}
+            }
+        }
+        let sheets = node_sheet.iter().copied().max().unwrap_or(0);
+        let sampled_nodes = node_sheet
+            .iter()
+            .filter(|&&s| s == sheets && layer.stats.sampled_nodes > 0)
+            .count();
+        let graph = Graph::from_edges(node_point.len(), &edges)?;
+        let (component, count) = graph.components();
+        let mut sizes = vec![0usize; count];
+        for &c in &component {
+            sizes[c as usize] += 1;
+        }
+        let ls = &layer.stats;
+        let mut timing_ms = ls.timing_ms;
+        timing_ms.edges += ls.index_ms;
+        timing_ms.scene = scene.stats().ms + t.elapsed().as_secs_f64() * 1e3;
+        let stats = BuildStats {
+            points: layer.points.len(),
+            nodes: node_point.len(),
+            candidate_edges: ls.candidate_edges,
+            kept_edges: edges.len(),
+            self_motion_edges,
+            sampled_nodes,
+            joint_layer_edges,
+            components: count,
+            largest_component: sizes.iter().copied().max().unwrap_or(0),
+            table_bytes: 0,
+            duplicate_points: ls.duplicate_points,
+            flat_fallback: ls.flat_fallback,
+            engine: engine.resolve(&graph).name(),
+            sample_attempts: ls.sample_attempts,
+            blocked_nodes: scene.stats().blocked_nodes,
+            blocked_edges: scene.stats().blocked_edges,
+            timing_ms,
+        };
+        Ok(Self {
+            dof,
+            points: layer.points.clone(),
+            node_point,
+            node_sheet,
+            node_configs,
+            edges,
+            graph,
+            tables: None,
+            stats,
+        })
+    }
+
+    /// This roadmap with its all-pairs tables computed by `engine` (`Auto` resolved on
+    /// the graph); the stats' `tables` and `total` times grow by the time taken.
+    ///
+    /// # Errors
+    /// [`BuildError::Cancelled`] when `term` fires, [`BuildError::Tables`] otherwise.
+    ///
+    /// # Complexity
+    /// `O(nodes^2 log nodes)` (Dijkstra) or `O(nodes^3)` (Floyd-Warshall); memory
+    /// `6 * nodes^2` bytes.
+    pub fn compute_tables(
+        mut self,
+        engine: Engine,
+        term: &Termination,
+    ) -> Result<Self, BuildError> {
+        let t = Instant::now();
+        let engine = engine.resolve(&self.graph);
+        let tables = all_pairs::compute(&self.graph, engine, term).map_err(|e| match e {
+            AllPairsError::Cancelled => BuildError::Cancelled,
+            e => BuildError::Tables(e),
+        })?;
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        self.stats.table_bytes = tables.bytes();
+        self.stats.engine = engine.name();
+        self.stats.timing_ms.tables = ms;
+        let tm = &mut self.stats.timing_ms;
+        tm.total = tm.sampling + tm.delaunay + tm.continuation + tm.edges + tm.scene + tm.tables;
+        self.tables = Some(tables);
+        Ok(self)
+    }
+
+    /// Whether the all-pairs tables are computed.
+    pub fn has_tables(&self) -> bool {
+        self.tables.is_some()
+    }
+
+    /// The graph of the kept edges.
+    pub fn graph(&self) -> &Graph {
+        &self.graph
+    }
+
     /// Joints per configuration.
     pub fn dof(&self) -> usize {
         self.dof
@@ -131,9 +275,9 @@ impl Roadmap {
         &self.edges
     }
 
-    /// The all-pairs tables over the nodes.
-    pub fn tables(&self) -> &AllPairs {
-        &self.tables
+    /// The all-pairs tables over the nodes, once computed.
+    pub fn tables(&self) -> Option<&AllPairs> {
+        self.tables.as_ref()
     }
 
     /// The build statistics.
@@ -143,7 +287,8 @@ impl Roadmap {
 
     /// Heap bytes held (tables dominate: about 6 bytes per node pair).
     pub fn bytes(&self) -> usize {
-        self.tables.bytes()
+        self.tables.as_ref().map_or(0, AllPairs::bytes)
+            + self.edges.len() * 20
             + self.points.len() * 24
             + self.node_point.len() * 5
             + self.node_configs.len() * 8

@@ -32,11 +32,11 @@ use xxhash_rust::xxh3::{Xxh3, xxh3_64};
 /// File magic.
 pub const MAGIC: [u8; 8] = *b"ARMPLAN\0";
 /// Current format version; any other is rejected.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 const HEADER_LEN: usize = 96;
 /// Bytes read per `read_exact` call when loading arrays.
 const READ_CHUNK_BYTES: usize = 16 << 20;
-const STATS_WORDS: usize = 20;
+const STATS_WORDS: usize = 23;
 /// The most nodes a stored roadmap may declare.
 pub const MAX_NODES: usize = 200_000;
 
@@ -83,7 +83,13 @@ pub enum StorageError {
 /// # Errors
 /// I/O errors of `w`.
 pub fn write(roadmap: &Roadmap, hash: &[u8; 32], w: &mut impl Write) -> io::Result<()> {
-    let payload = payload_parts(roadmap);
+    let Some(tables) = roadmap.tables.as_ref() else {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "the roadmap's tables are not computed yet",
+        ));
+    };
+    let payload = payload_parts(roadmap, tables);
     let payload_len: u64 = payload.iter().map(|p| p.len() as u64).sum();
     let mut hasher = Xxh3::new();
     for p in &payload {
@@ -98,7 +104,7 @@ pub fn write(roadmap: &Roadmap, hash: &[u8; 32], w: &mut impl Write) -> io::Resu
         roadmap.points.len(),
         roadmap.node_count(),
         roadmap.edges.len(),
-        next_width(roadmap.tables.next_hop_raw()),
+        next_width(tables.next_hop_raw()),
     ] {
         header.extend_from_slice(&(v as u32).to_le_bytes());
     }
@@ -129,7 +135,7 @@ fn pad8(len: usize) -> usize {
 
 const ZEROS: [u8; 8] = [0; 8];
 
-fn payload_parts(r: &Roadmap) -> Vec<std::borrow::Cow<'_, [u8]>> {
+fn payload_parts<'a>(r: &'a Roadmap, tables: &'a AllPairs) -> Vec<std::borrow::Cow<'a, [u8]>> {
     use std::borrow::Cow;
     let s = &r.stats;
     let t = &s.timing_ms;
@@ -154,6 +160,9 @@ fn payload_parts(r: &Roadmap) -> Vec<std::borrow::Cow<'_, [u8]>> {
         t.total.to_bits(),
         s.sampled_nodes as u64,
         s.joint_layer_edges as u64,
+        s.blocked_nodes as u64,
+        s.blocked_edges as u64,
+        t.scene.to_bits(),
     ];
     let mut edges = Vec::with_capacity(r.edges.len() * 12);
     for &(a, b, w) in &r.edges {
@@ -170,8 +179,8 @@ fn payload_parts(r: &Roadmap) -> Vec<std::borrow::Cow<'_, [u8]>> {
     parts.push(Cow::Owned(edges));
     parts.push(Cow::Borrowed(&r.node_sheet));
     parts.push(Cow::Borrowed(&ZEROS[..pad8(r.node_sheet.len())]));
-    parts.push(to_le_bytes_f32(r.tables.dist_slice()));
-    match r.tables.next_hop_raw() {
+    parts.push(to_le_bytes_f32(tables.dist_slice()));
+    match tables.next_hop_raw() {
         NextHop::U16(v) => {
             parts.push(to_le_bytes_u16(v));
             parts.push(Cow::Borrowed(&ZEROS[..pad8(v.len() * 2)]));
@@ -374,12 +383,17 @@ pub fn read(
             delaunay: f(13),
             continuation: f(14),
             edges: f(15),
+            scene: f(22),
             tables: f(16),
             total: f(17),
         },
         sampled_nodes: w[18] as usize,
         joint_layer_edges: w[19] as usize,
+        blocked_nodes: w[20] as usize,
+        blocked_edges: w[21] as usize,
     };
+    let graph = crate::all_pairs::Graph::from_edges(nodes, &edges_vec)
+        .map_err(|e| StorageError::Corrupt(e.to_string()))?;
     Ok((
         Roadmap {
             dof,
@@ -388,7 +402,8 @@ pub fn read(
             node_sheet,
             node_configs,
             edges: edges_vec,
-            tables,
+            graph,
+            tables: Some(tables),
             stats,
         },
         hash,

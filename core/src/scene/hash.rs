@@ -24,7 +24,7 @@ use crate::roadmap::RoadmapParams;
 use crate::robot::{Convention, Robot};
 
 /// Bumped whenever the roadmap build changes what it produces for the same scene.
-pub const ALGORITHM_VERSION: u32 = 3;
+pub const ALGORITHM_VERSION: u32 = 4;
 
 /// A scene hash (BLAKE3, 32 bytes). Its `Display` is the 32-hex-digit `scene_id` (the
 /// first 16 bytes).
@@ -79,7 +79,9 @@ fn canonical_quaternion(q: &[Real; 4]) -> [Real; 4] {
     if first < 0.0 { q.map(|v| -v) } else { *q }
 }
 
-fn encode_obstacle(o: &Obstacle) -> Vec<u8> {
+/// The canonical encoding of one validated obstacle (what the scene hash sorts and
+/// encodes; the scene layer's key of an obstacle).
+pub(crate) fn encode_obstacle(o: &Obstacle) -> Vec<u8> {
     let mut e = Enc(Vec::new());
     match o {
         Obstacle::Box {
@@ -229,8 +231,24 @@ fn encode_urdf_robot(e: &mut Enc, robot: &Robot) {
 
 /// The canonical hash of a validated scene (see the module documentation).
 pub(crate) fn scene_hash(robot: &Robot, obstacles: &[Obstacle], p: &RoadmapParams) -> SceneHash {
+    encoded_hash(b"armplan-scene\0", robot, Some(obstacles), p)
+}
+
+/// The hash of a scene's robot layer: the scene's encoding with the prefix
+/// `"armplan-robot-layer\0"` and no obstacle count or obstacles (what every scene with
+/// this robot and these parameters shares).
+pub(crate) fn layer_hash(robot: &Robot, p: &RoadmapParams) -> SceneHash {
+    encoded_hash(b"armplan-robot-layer\0", robot, None, p)
+}
+
+fn encoded_hash(
+    prefix: &[u8],
+    robot: &Robot,
+    obstacles: Option<&[Obstacle]>,
+    p: &RoadmapParams,
+) -> SceneHash {
     let mut e = Enc(Vec::with_capacity(1024));
-    e.0.extend_from_slice(b"armplan-scene\0");
+    e.0.extend_from_slice(prefix);
     e.u32(ALGORITHM_VERSION);
     match robot.dh() {
         Some(dh) => {
@@ -253,11 +271,13 @@ pub(crate) fn scene_hash(robot: &Robot, obstacles: &[Obstacle], p: &RoadmapParam
         }
         None => encode_urdf_robot(&mut e, robot),
     }
-    let mut obstacles: Vec<Vec<u8>> = obstacles.iter().map(encode_obstacle).collect();
-    obstacles.sort_unstable();
-    e.u32(obstacles.len() as u32);
-    for o in &obstacles {
-        e.0.extend_from_slice(o);
+    if let Some(obstacles) = obstacles {
+        let mut obstacles: Vec<Vec<u8>> = obstacles.iter().map(encode_obstacle).collect();
+        obstacles.sort_unstable();
+        e.u32(obstacles.len() as u32);
+        for o in &obstacles {
+            e.0.extend_from_slice(o);
+        }
     }
     e.u(p.samples as u64);
     e.u(p.seed);

@@ -9,6 +9,7 @@ pub use crate::geometry::{
     IDENTITY_ROTATION, MAX_COORDINATE, MAX_MESH_TRIANGLES, MAX_MESH_VERTICES, Obstacle,
     ObstacleError, PAPER_BOX_CENTER, paper_box,
 };
+pub(crate) use hash::encode_obstacle as obstacle_key;
 pub use hash::{ALGORITHM_VERSION, SceneHash};
 
 use crate::collision::{CollisionChecker, CollisionError};
@@ -120,6 +121,13 @@ impl Scene {
     /// The canonical hash.
     pub fn hash(&self) -> SceneHash {
         self.hash
+    }
+
+    /// The key of this scene's robot layer ([`crate::roadmap::RobotLayer`]): a hash of the
+    /// robot and the roadmap parameters, the obstacles left out. Scenes that differ only
+    /// in their obstacles share it.
+    pub fn layer_key(&self) -> SceneHash {
+        hash::layer_hash(&self.robot, &self.params)
     }
 
     /// The collision checker of this scene (robot, obstacles, margin): built on the first

@@ -2,6 +2,7 @@
 
 mod arm;
 mod delaunay;
+mod layers;
 mod motion;
 mod planner;
 mod regression;

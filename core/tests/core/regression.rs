@@ -47,7 +47,7 @@ fn the_reader_expects_the_next_hop_width_the_writer_picks() {
     }
     let pad8 = |l: usize| (8 - l % 8) % 8;
     let n2 = nodes * nodes;
-    let len = 20 * 8
+    let len = 23 * 8
         + points * 24
         + nodes * 4
         + nodes * dof * 8

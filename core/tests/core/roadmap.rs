@@ -18,7 +18,13 @@ pub fn paper(seed: u64, samples: usize) -> Scene {
 
 pub(crate) fn build(scene: &Scene) -> roadmap::Roadmap {
     let checker = scene.checker().unwrap();
-    roadmap::build(&checker, scene.params(), &Termination::never()).unwrap()
+    roadmap::build(
+        &checker,
+        scene.obstacles(),
+        scene.params(),
+        &Termination::never(),
+    )
+    .unwrap()
 }
 
 pub(crate) fn bytes(scene: &Scene, r: &roadmap::Roadmap) -> Vec<u8> {
@@ -100,10 +106,16 @@ fn builds_are_byte_identical_with_one_or_two_threads() {
     // The stats block holds wall times, which differ run to run, and so do the checksums
     // over them: compare everything else.
     let timings = 96 + 12 * 8..96 + 18 * 8;
+    let scene_time = 96 + 22 * 8..96 + 23 * 8;
     let checksums = 80..96;
     assert_eq!(a.len(), b.len());
     let differ: Vec<usize> = (0..a.len())
-        .filter(|&i| a[i] != b[i] && !timings.contains(&i) && !checksums.contains(&i))
+        .filter(|&i| {
+            a[i] != b[i]
+                && !timings.contains(&i)
+                && !scene_time.contains(&i)
+                && !checksums.contains(&i)
+        })
         .collect();
     assert!(
         differ.is_empty(),
@@ -134,7 +146,7 @@ fn engines_agree_on_the_roadmap_tables() {
     )
     .unwrap();
     let (a, b) = (build(&fw), build(&dj));
-    let (ta, tb) = (a.tables(), b.tables());
+    let (ta, tb) = (a.tables().unwrap(), b.tables().unwrap());
     assert_eq!(a.node_count(), b.node_count());
     for (x, y) in ta.dist_slice().iter().zip(tb.dist_slice()) {
         assert_eq!(x.is_finite(), y.is_finite());
@@ -233,7 +245,7 @@ fn damaged_files_never_panic() {
             Ok((m, _)) => {
                 accepted += 1;
                 // What loads is consistent enough to plan on.
-                assert_eq!(m.tables().n(), m.node_count());
+                assert_eq!(m.tables().unwrap().n(), m.node_count());
                 for n in 0..m.node_count() {
                     assert!(m.node_point(n) < m.points().len());
                 }

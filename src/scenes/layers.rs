@@ -1,0 +1,159 @@
+//! The robot layers: one per robot and roadmap parameters (the scene's `layer_key`),
+//! built once and shared by every scene over them, in a cache of their own.
+//!
+//! - **Single flight.** A layer is built under its slot's lock: a second preparation that
+//!   needs the same layer blocks on that lock (it runs on a build thread, never a request
+//!   thread) and then finds the layer built. A build that fails or is cancelled leaves the
+//!   slot empty for the next one to try.
+//! - **Not evicted by scenes.** Scenes are evicted by their own byte budget; the robot
+//!   layers are not in it, so a flood of distinct scenes over one robot cannot evict the
+//!   layer they all need. The cache holds at most `capacity` layers and evicts the least
+//!   recently used one past that (a flood of distinct robots evicts robot layers, which
+//!   are rebuilt on their next use).
+//! - **The parent of a repair.** Each slot remembers the last [`PARENTS`] scene layers
+//!   computed over it: the next scene with that robot repairs from the one that shares
+//!   the most obstacles with it (keeping their blocks,
+//!   [`armplan_core::roadmap::SceneLayer::repair`]).
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use armplan_core::planner::PrepareError;
+use armplan_core::roadmap::{RobotLayer, SceneLayer};
+use armplan_core::scene::{Scene, SceneHash};
+use armplan_core::termination::Termination;
+
+/// Robot layers kept by default.
+pub const DEFAULT_CAPACITY: usize = 8;
+
+/// Scene layers remembered per robot layer, as parents for repairs.
+pub const PARENTS: usize = 8;
+
+#[derive(Default)]
+struct Slot {
+    layer: Option<Arc<RobotLayer>>,
+    /// The latest scene layers computed over it, newest last.
+    parents: std::collections::VecDeque<Arc<SceneLayer>>,
+}
+
+struct Held {
+    slot: Arc<Mutex<Slot>>,
+    used: u64,
+}
+
+/// The robot-layer cache (see the module documentation).
+pub struct Layers {
+    slots: Mutex<(HashMap<SceneHash, Held>, u64)>,
+    capacity: usize,
+}
+
+/// What a preparation starts from: its robot layer and the parent of its repair.
+pub struct Start {
+    /// The robot layer.
+    pub layer: Arc<RobotLayer>,
+    /// The remembered scene layer sharing the most obstacles with the scene, if any.
+    pub parent: Option<Arc<SceneLayer>>,
+    /// Whether this call built the robot layer (it was not cached).
+    pub built: bool,
+}
+
+impl Layers {
+    /// An empty cache of at most `capacity` layers (at least one).
+    pub fn new(capacity: usize) -> Self {
+        Self {
+            slots: Mutex::default(),
+            capacity: capacity.max(1),
+        }
+    }
+
+    fn slot(&self, key: SceneHash) -> Arc<Mutex<Slot>> {
+        let mut guard = self.slots.lock().unwrap_or_else(|e| e.into_inner());
+        let (slots, tick) = &mut *guard;
+        *tick += 1;
+        let now = *tick;
+        if let Some(h) = slots.get_mut(&key) {
+            h.used = now;
+            return h.slot.clone();
+        }
+        while slots.len() >= self.capacity {
+            let Some(victim) = slots.iter().min_by_key(|(_, h)| h.used).map(|(k, _)| *k) else {
+                break;
+            };
+            slots.remove(&victim);
+        }
+        let slot = Arc::new(Mutex::new(Slot::default()));
+        slots.insert(
+            key,
+            Held {
+                slot: slot.clone(),
+                used: now,
+            },
+        );
+        slot
+    }
+
+    /// The robot layer of `scene` (built now, blocking, if not cached) and, of the scene
+    /// layers remembered over it, the one sharing the most obstacles with `scene` (the
+    /// parent for a repair; none when none shares one).
+    ///
+    /// # Errors
+    /// The scene's collision world or the build's error, as [`PrepareError`] (the slot
+    /// stays empty).
+    pub fn get(&self, scene: &Scene, term: &Termination) -> Result<Start, PrepareError> {
+        let slot = self.slot(scene.layer_key());
+        let mut held = slot.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(layer) = &held.layer {
+            let obstacles = scene.obstacles();
+            let parent = held
+                .parents
+                .iter()
+                .rev()
+                .map(|p| (p.shared_obstacles(obstacles), p))
+                .filter(|(n, _)| *n > 0)
+                .max_by_key(|(n, _)| *n)
+                .map(|(_, p)| p.clone());
+            return Ok(Start {
+                layer: layer.clone(),
+                parent,
+                built: false,
+            });
+        }
+        let checker = scene.checker()?.robot_only();
+        let layer = Arc::new(RobotLayer::build(&checker, scene.params(), term)?);
+        held.layer = Some(layer.clone());
+        Ok(Start {
+            layer,
+            parent: None,
+            built: true,
+        })
+    }
+
+    /// Records `scene_layer` as the latest computed over `scene`'s robot layer.
+    pub fn remember(&self, scene: &Scene, scene_layer: Arc<SceneLayer>) {
+        let slot = self.slot(scene.layer_key());
+        let mut held = slot.lock().unwrap_or_else(|e| e.into_inner());
+        if held.layer.is_some() {
+            if held.parents.len() >= PARENTS {
+                held.parents.pop_front();
+            }
+            held.parents.push_back(scene_layer);
+        }
+    }
+
+    /// Layers cached and their heap bytes.
+    pub fn usage(&self) -> (usize, u64) {
+        let guard = self.slots.lock().unwrap_or_else(|e| e.into_inner());
+        let mut bytes = 0;
+        let mut count = 0;
+        for h in guard.0.values() {
+            // A slot being built is locked: count it when it is done.
+            if let Ok(s) = h.slot.try_lock()
+                && let Some(l) = &s.layer
+            {
+                bytes += l.bytes() as u64;
+                count += 1;
+            }
+        }
+        (count, bytes)
+    }
+}
