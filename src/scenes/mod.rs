@@ -470,6 +470,9 @@ impl Scenes {
         self.metrics
             .cache_size(registry.bytes(), registry.ready_count());
         drop(registry);
+        if let Some((_, scene_layer)) = tabled.layers() {
+            self.layers.remember(tabled.scene(), scene_layer.clone());
+        }
         self.metrics.build("tables", started.elapsed());
         tracing::info!(scene_id = %id, ms = started.elapsed().as_millis() as u64, "tables ready");
         Some(tabled)
@@ -774,9 +777,11 @@ fn prepare_blocking(
             )))
         }
         Err(PrepareError::Build(BuildError::Cancelled)) => Err(Failure::Cancelled),
-        Err(e @ PrepareError::Build(BuildError::Graph(_) | BuildError::Tables(_))) => {
-            Err(Failure::Internal(e.to_string()))
-        }
+        Err(
+            e @ PrepareError::Build(
+                BuildError::Graph(_) | BuildError::Tables(_) | BuildError::Incomplete,
+            ),
+        ) => Err(Failure::Internal(e.to_string())),
         Err(e) => Err(Failure::Build(e.to_string())),
     }
 }

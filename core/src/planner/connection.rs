@@ -14,6 +14,10 @@ use crate::termination::Termination;
 /// Pairs sorted before the first is tried (see [`roadmap_path`]).
 const FIRST_PAIRS: usize = 32;
 
+/// Searches of a graph with lazy edges before the roadmap stage gives up (each finds a
+/// shortest path, certifies its lazy edges and, if one is blocked, searches again).
+const LAZY_ROUNDS: usize = 64;
+
 /// A path read from the roadmap: its waypoints, and which of them are roadmap nodes.
 pub(super) struct RoadmapPath {
     /// Endpoint, connection waypoints, the nodes, connection waypoints, endpoint.
@@ -112,11 +116,15 @@ pub(super) fn roadmap_path(
 /// candidate's connection is certified first, then one multi-source Dijkstra over the
 /// roadmap graph, from the connected start candidates (each at its estimate), finds the
 /// connected goal candidate of least `estimate + distance + estimate`: the pair the
-/// tables would have chosen among the connected ones (ties aside).
+/// tables would have chosen among the connected ones (ties aside). Edges a lazy scene
+/// layer left unchecked ([`crate::roadmap::LazyEdges`]) are certified when a found path
+/// uses them; a blocked one is remembered and the search runs again (at most
+/// [`LAZY_ROUNDS`] times).
 ///
 /// # Complexity
-/// One certified connection per candidate, then `O((V + E) log V)` at most (the search
-/// stops once no node can lead to a better total).
+/// One certified connection per candidate, then per round `O((V + E) log V)` at most (the
+/// search stops once no node can lead to a better total) and a certified check per lazy
+/// edge on the path.
 fn searched_path(
     prep: &Prepared,
     s: &Resolved,
@@ -163,59 +171,82 @@ fn searched_path(
             least_goal = least_goal.min(c.estimate);
         }
     }
-    let mut dist = vec![f32::INFINITY; n];
-    let mut parent = vec![u32::MAX; n];
-    let mut source = vec![u32::MAX; n];
-    let mut heap = BinaryHeap::new();
-    for (i, (c, ok)) in s.candidates.iter().zip(&s_ok).enumerate() {
-        let u = c.node as usize;
-        if ok.is_some() && c.estimate < dist[u] {
-            dist[u] = c.estimate;
-            source[u] = i as u32;
-            heap.push(Reverse((Key(c.estimate), c.node)));
+    let lazy = prep.roadmap.lazy_edges();
+    let mut round = 0;
+    let (dist, end, nodes, i, j) = loop {
+        round += 1;
+        if round > LAZY_ROUNDS || term.should_stop() {
+            stats.timed_out |= term.should_stop();
+            return None;
         }
-    }
-    let mut best: (f32, u32) = (f32::INFINITY, u32::MAX);
-    while let Some(Reverse((Key(d), u))) = heap.pop() {
-        if d > dist[u as usize] {
-            continue;
-        }
-        if d + least_goal >= best.0 {
-            break;
-        }
-        let (ge, _) = goal_at[u as usize];
-        if d + ge < best.0 {
-            best = (d + ge, u);
-        }
-        for (v, w) in graph.neighbors(u) {
-            let nd = d + w;
-            if nd < dist[v as usize] {
-                dist[v as usize] = nd;
-                parent[v as usize] = u;
-                source[v as usize] = source[u as usize];
-                heap.push(Reverse((Key(nd), v)));
+        let mut dist = vec![f32::INFINITY; n];
+        let mut parent = vec![u32::MAX; n];
+        let mut source = vec![u32::MAX; n];
+        let mut heap = BinaryHeap::new();
+        for (i, (c, ok)) in s.candidates.iter().zip(&s_ok).enumerate() {
+            let u = c.node as usize;
+            if ok.is_some() && c.estimate < dist[u] {
+                dist[u] = c.estimate;
+                source[u] = i as u32;
+                heap.push(Reverse((Key(c.estimate), c.node)));
             }
         }
-    }
-    stats.pairs_tried += 1;
-    let end = best.1;
-    if end == u32::MAX {
-        return None;
-    }
-    let (i, j) = (
-        source[end as usize] as usize,
-        goal_at[end as usize].1 as usize,
-    );
-    let (a, b) = (&s.candidates[i], &g.candidates[j]);
-    let mut nodes = vec![end];
-    while let Some(&u) = nodes.last() {
-        let p = parent[u as usize];
-        if p == u32::MAX {
-            break;
+        let mut best: (f32, u32) = (f32::INFINITY, u32::MAX);
+        while let Some(Reverse((Key(d), u))) = heap.pop() {
+            if d > dist[u as usize] {
+                continue;
+            }
+            if d + least_goal >= best.0 {
+                break;
+            }
+            let (ge, _) = goal_at[u as usize];
+            if d + ge < best.0 {
+                best = (d + ge, u);
+            }
+            for (v, w) in graph.neighbors(u) {
+                let nd = d + w;
+                if nd < dist[v as usize] && !lazy.known_blocked(u, v) {
+                    dist[v as usize] = nd;
+                    parent[v as usize] = u;
+                    source[v as usize] = source[u as usize];
+                    heap.push(Reverse((Key(nd), v)));
+                }
+            }
         }
-        nodes.push(p);
-    }
-    nodes.reverse();
+        stats.pairs_tried += 1;
+        let end = best.1;
+        if end == u32::MAX {
+            return None;
+        }
+        let mut nodes = vec![end];
+        while let Some(&u) = nodes.last() {
+            let p = parent[u as usize];
+            if p == u32::MAX {
+                break;
+            }
+            nodes.push(p);
+        }
+        nodes.reverse();
+        // Lazy edges on the path are certified now; a blocked one is searched around.
+        let mut usable = true;
+        for w in nodes.windows(2) {
+            let (ok, checked) = lazy.usable(&prep.roadmap, w[0], w[1], |qa, qb| {
+                prep.checker.check_motion(qa, qb)
+            });
+            stats.motion_checks += u32::from(checked);
+            if !ok {
+                usable = false;
+            }
+        }
+        if usable {
+            let (i, j) = (
+                source[end as usize] as usize,
+                goal_at[end as usize].1 as usize,
+            );
+            break (dist, end, nodes, i, j);
+        }
+    };
+    let (a, b) = (&s.candidates[i], &g.candidates[j]);
     let (via_a, via_b) = (s_ok[i].flatten(), g_ok[j].flatten());
     let mut path = Vec::with_capacity(nodes.len() + 4);
     path.push(a.config);

@@ -183,9 +183,11 @@ impl Prepared {
     }
 
     /// Prepares `scene` from its robot layer (built for `scene.layer_key()`): the scene
-    /// layer, repaired from `parent` (the scene layer of another scene over the same robot
-    /// layer) when given, and the graph it leaves, without tables: queries search the graph
-    /// ([`Roadmap::has_tables`]) until [`Self::with_tables`] replaces it.
+    /// layer, lazy ([`SceneLayer::lazy`]: nodes checked, the edges near new obstacles left
+    /// for the search to certify as it uses them) and repaired from `parent` (the scene
+    /// layer of another scene over the same robot layer) when given, and the graph it
+    /// leaves, without tables: queries search the graph ([`Roadmap::has_tables`]) until
+    /// [`Self::with_tables`] (which completes the scene layer first) replaces it.
     ///
     /// # Errors
     /// [`PrepareError::Collision`] if the scene's world cannot be built,
@@ -207,11 +209,8 @@ impl Prepared {
             return Err(PrepareError::Mismatch("dof"));
         }
         let obstacles = scene.obstacles();
-        let scene_layer = match parent {
-            Some(p) => SceneLayer::repair(p, &layer, &checker, obstacles, term),
-            None => SceneLayer::new(&layer, &checker, obstacles, term),
-        }
-        .map_err(|_| BuildError::Cancelled)?;
+        let scene_layer = SceneLayer::lazy(parent, &layer, &checker, obstacles, term)
+            .map_err(|_| BuildError::Cancelled)?;
         let roadmap = Roadmap::from_layers(&layer, &scene_layer, scene.params().engine)
             .map_err(BuildError::Graph)?;
         if roadmap.node_count() == 0 {
@@ -225,7 +224,8 @@ impl Prepared {
         Ok(prepared)
     }
 
-    /// This scene with its all-pairs tables computed (the same graph, layers kept).
+    /// This scene with its all-pairs tables computed, over its completed scene layer (the
+    /// same nodes; the edges a lazy layer deferred are checked now).
     ///
     /// # Errors
     /// [`BuildError::Cancelled`] when `term` fires; [`BuildError::Tables`].
@@ -233,12 +233,21 @@ impl Prepared {
     /// # Complexity
     /// That of [`Roadmap::compute_tables`].
     pub fn with_tables(&self, term: &Termination) -> Result<Self, PrepareError> {
-        let roadmap = self
-            .roadmap
-            .clone()
-            .compute_tables(self.scene.params().engine, term)?;
+        let engine = self.scene.params().engine;
+        let (roadmap, layers) = match &self.layers {
+            Some((layer, scene_layer)) if scene_layer.is_lazy() => {
+                let complete = scene_layer
+                    .complete(layer, &self.checker, self.scene.obstacles(), term)
+                    .map_err(|_| BuildError::Cancelled)?;
+                let roadmap =
+                    Roadmap::from_layers(layer, &complete, engine).map_err(BuildError::Graph)?;
+                (roadmap, Some((layer.clone(), Arc::new(complete))))
+            }
+            _ => (self.roadmap.clone(), self.layers.clone()),
+        };
+        let roadmap = roadmap.compute_tables(engine, term)?;
         let mut prepared = Self::assemble(self.scene.clone(), self.checker.clone(), roadmap)?;
-        prepared.layers = self.layers.clone();
+        prepared.layers = layers;
         Ok(prepared)
     }
 

@@ -36,6 +36,10 @@ pub enum BuildError {
     /// The all-pairs stage failed.
     #[error("all-pairs tables: {0}")]
     Tables(AllPairsError),
+    /// Tables were asked for over edges a lazy scene layer left unchecked (a bug of the
+    /// caller: complete the layer first).
+    #[error("the scene layer has unchecked edges")]
+    Incomplete,
     /// The termination condition fired.
     #[error("the build was cancelled")]
     Cancelled,

@@ -99,7 +99,70 @@ pub struct Roadmap {
     edges: Vec<(u32, u32, f32)>,
     graph: Graph,
     tables: Option<AllPairs>,
+    /// Graph edges a lazy scene layer left unchecked against some obstacle.
+    lazy: std::sync::Arc<LazyEdges>,
     stats: BuildStats,
+}
+
+/// The graph edges of a roadmap that an obstacle may still block (from a lazy scene
+/// layer, [`SceneLayer::lazy`]): each is certified against the whole world the first time
+/// a search uses it, and the verdict is kept (Lazy PRM). Shared by the threads that query
+/// the roadmap; a verdict is a pure function of the edge, so a race only repeats a check.
+#[derive(Debug, Default)]
+pub struct LazyEdges {
+    index: std::collections::HashMap<(u32, u32), u32>,
+    /// Per lazy edge: 0 unknown, 1 free, 2 blocked.
+    state: Vec<std::sync::atomic::AtomicU8>,
+}
+
+impl LazyEdges {
+    /// Whether no edge is lazy.
+    pub fn is_empty(&self) -> bool {
+        self.state.is_empty()
+    }
+
+    /// Lazy edges.
+    pub fn len(&self) -> usize {
+        self.state.len()
+    }
+
+    /// Whether the edge `a`-`b` is known to be blocked.
+    pub fn known_blocked(&self, a: u32, b: u32) -> bool {
+        use std::sync::atomic::Ordering;
+        !self.is_empty()
+            && self
+                .index
+                .get(&(a.min(b), a.max(b)))
+                .is_some_and(|&i| self.state[i as usize].load(Ordering::Relaxed) == 2)
+    }
+
+    /// Whether the edge `a`-`b` (of `roadmap`) may be used: certified at build time, or,
+    /// for a lazy edge, by `free(qa, qb)` now (once) or before. `Some(checked)` says
+    /// whether a check ran.
+    pub fn usable(
+        &self,
+        roadmap: &Roadmap,
+        a: u32,
+        b: u32,
+        free: impl FnOnce(&[Real], &[Real]) -> bool,
+    ) -> (bool, bool) {
+        use std::sync::atomic::Ordering;
+        let Some(&i) = self.index.get(&(a.min(b), a.max(b))) else {
+            return (true, false);
+        };
+        match self.state[i as usize].load(Ordering::Relaxed) {
+            1 => (true, false),
+            2 => (false, false),
+            _ => {
+                let ok = free(
+                    roadmap.node_config(a as usize),
+                    roadmap.node_config(b as usize),
+                );
+                self.state[i as usize].store(if ok { 1 } else { 2 }, Ordering::Relaxed);
+                (ok, true)
+            }
+        }
+    }
 }
 
 impl Roadmap {
@@ -131,10 +194,16 @@ impl Roadmap {
             }
         }
         let (mut edges, mut self_motion_edges, mut joint_layer_edges) = (Vec::new(), 0, 0);
+        let mut lazy = LazyEdges::default();
         for (e, &(a, b, w)) in layer.edges.iter().enumerate() {
             let (ra, rb) = (renumber[a as usize], renumber[b as usize]);
             if scene.edge_blocked(e) || ra == u32::MAX || rb == u32::MAX {
                 continue;
+            }
+            if scene.edge_deferred(e) {
+                lazy.index
+                    .insert((ra.min(rb), ra.max(rb)), lazy.state.len() as u32);
+                lazy.state.push(std::sync::atomic::AtomicU8::new(0));
             }
             edges.push((ra, rb, w));
             match layer.edge_kind[e] {
@@ -186,15 +255,23 @@ impl Roadmap {
             edges,
             graph,
             tables: None,
+            lazy: std::sync::Arc::new(lazy),
             stats,
         })
+    }
+
+    /// The edges still to be certified when a search uses them (none once the scene
+    /// layer is complete, and always none with tables).
+    pub fn lazy_edges(&self) -> &LazyEdges {
+        &self.lazy
     }
 
     /// This roadmap with its all-pairs tables computed by `engine` (`Auto` resolved on
     /// the graph); the stats' `tables` and `total` times grow by the time taken.
     ///
     /// # Errors
-    /// [`BuildError::Cancelled`] when `term` fires, [`BuildError::Tables`] otherwise.
+    /// [`BuildError::Cancelled`] when `term` fires, [`BuildError::Tables`] otherwise;
+    /// [`BuildError::Incomplete`] for a graph with lazy edges.
     ///
     /// # Complexity
     /// `O(nodes^2 log nodes)` (Dijkstra) or `O(nodes^3)` (Floyd-Warshall); memory

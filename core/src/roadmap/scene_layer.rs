@@ -35,6 +35,8 @@ struct Blocks {
     nodes: Vec<u32>,
     /// Edges (robot-layer indices) it blocks, sorted.
     edges: Vec<u32>,
+    /// Edges it may block, not checked yet (a lazy layer, [`SceneLayer::lazy`]), sorted.
+    deferred: Vec<u32>,
 }
 
 /// The scene layer (see the module documentation).
@@ -44,6 +46,8 @@ pub struct SceneLayer {
     node_blocks: Vec<u16>,
     /// Per robot-layer edge, how many obstacles block it.
     edge_blocks: Vec<u16>,
+    /// Per robot-layer edge, how many obstacles have it deferred (not checked yet).
+    edge_deferred: Vec<u16>,
     /// Per obstacle of the scene, in the scene's order.
     obstacles: Vec<Blocks>,
     stats: SceneLayerStats,
@@ -68,6 +72,23 @@ pub struct SceneLayerStats {
     pub ms: f64,
 }
 
+/// How [`SceneLayer::compute`] finds and checks what an obstacle blocks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Mode {
+    /// Through the index, every reached item checked.
+    Indexed,
+    /// Through the index, the reached edges deferred.
+    Lazy,
+    /// Every item checked, no index (the oracle).
+    Exhaustive,
+}
+
+/// Whether robot-layer edge `e`'s motion passes `single` (a one-obstacle checker).
+fn motion_free(single: &CollisionChecker, layer: &RobotLayer, e: u32) -> bool {
+    let (a, b, _) = layer.edges[e as usize];
+    single.check_motion(layer.node_config(a as usize), layer.node_config(b as usize))
+}
+
 /// The scene layer was stopped by its termination condition.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("the scene layer was cancelled")]
@@ -89,7 +110,48 @@ impl SceneLayer {
         obstacles: &[Obstacle],
         term: &Termination,
     ) -> Result<Self, Cancelled> {
-        Self::compute(layer, checker, obstacles, None, true, term)
+        Self::compute(layer, checker, obstacles, None, Mode::Indexed, term)
+    }
+
+    /// [`Self::new`] or [`Self::repair`] (with `parent`) without the edge checks: each new
+    /// obstacle's nodes are checked (and the edges at a blocked node are blocked), the
+    /// other edges its box reaches are *deferred*: a caller certifies those it uses
+    /// (as the planner's search does, Lazy PRM), and [`Self::complete`] checks them all.
+    ///
+    /// # Errors
+    /// [`Cancelled`] when `term` fires.
+    pub fn lazy(
+        parent: Option<&SceneLayer>,
+        layer: &RobotLayer,
+        checker: &CollisionChecker,
+        obstacles: &[Obstacle],
+        term: &Termination,
+    ) -> Result<Self, Cancelled> {
+        Self::compute(layer, checker, obstacles, parent, Mode::Lazy, term)
+    }
+
+    /// This layer with every deferred edge checked: the layer [`Self::new`] gives.
+    ///
+    /// # Errors
+    /// [`Cancelled`] when `term` fires.
+    pub fn complete(
+        &self,
+        layer: &RobotLayer,
+        checker: &CollisionChecker,
+        obstacles: &[Obstacle],
+        term: &Termination,
+    ) -> Result<Self, Cancelled> {
+        Self::compute(layer, checker, obstacles, Some(self), Mode::Indexed, term)
+    }
+
+    /// Whether some edge is deferred ([`Self::lazy`]).
+    pub fn is_lazy(&self) -> bool {
+        self.obstacles.iter().any(|b| !b.deferred.is_empty())
+    }
+
+    /// Whether robot-layer edge `e` is deferred: an obstacle may block it, unchecked.
+    pub fn edge_deferred(&self, e: usize) -> bool {
+        self.edge_deferred[e] > 0
     }
 
     /// The layer of `obstacles` derived from `parent` (a layer over the same robot
@@ -105,7 +167,7 @@ impl SceneLayer {
         obstacles: &[Obstacle],
         term: &Termination,
     ) -> Result<Self, Cancelled> {
-        Self::compute(layer, checker, obstacles, Some(parent), true, term)
+        Self::compute(layer, checker, obstacles, Some(parent), Mode::Indexed, term)
     }
 
     /// The layer checking every node and edge against every obstacle, without the index
@@ -119,7 +181,7 @@ impl SceneLayer {
         obstacles: &[Obstacle],
         term: &Termination,
     ) -> Result<Self, Cancelled> {
-        Self::compute(layer, checker, obstacles, None, false, term)
+        Self::compute(layer, checker, obstacles, None, Mode::Exhaustive, term)
     }
 
     fn compute(
@@ -127,14 +189,14 @@ impl SceneLayer {
         checker: &CollisionChecker,
         obstacles: &[Obstacle],
         parent: Option<&SceneLayer>,
-        indexed: bool,
+        mode: Mode,
         term: &Termination,
     ) -> Result<Self, Cancelled> {
         let t = Instant::now();
         let mut stats = SceneLayerStats::default();
         // The balls include the layer's margin: with another, only the exhaustive check
         // is sound.
-        let indexed = indexed && checker.margin() == layer.margin;
+        let indexed = mode != Mode::Exhaustive && checker.margin() == layer.margin;
         // The parent's lists by key; each used at most once (obstacles form a multiset).
         let mut spare: Vec<Option<&Blocks>> = parent
             .map(|p| p.obstacles.iter().map(Some).collect())
@@ -148,7 +210,22 @@ impl SceneLayer {
                 .and_then(Option::take);
             if let Some(b) = kept {
                 stats.obstacles_kept += 1;
-                blocks.push(b.clone());
+                let mut b = b.clone();
+                if !b.deferred.is_empty() && mode != Mode::Lazy {
+                    // Complete it: check what was deferred.
+                    if term.should_stop() {
+                        return Err(Cancelled);
+                    }
+                    let single = checker.obstacle_only(k);
+                    stats.edge_checks += b.deferred.len();
+                    let newly: Vec<u32> = std::mem::take(&mut b.deferred)
+                        .into_par_iter()
+                        .filter(|&e| !motion_free(&single, layer, e))
+                        .collect();
+                    b.edges.extend(newly);
+                    b.edges.sort_unstable();
+                }
+                blocks.push(b);
                 continue;
             }
             if term.should_stop() {
@@ -170,25 +247,38 @@ impl SceneLayer {
                 .copied()
                 .filter(|&i| !single.is_valid(layer.node_config(i as usize)))
                 .collect();
-            let edges: Vec<u32> = edge_items
-                .par_iter()
-                .map(|&i| i - n)
-                .filter(|&e| {
-                    let (a, b, _) = layer.edges[e as usize];
-                    nodes.binary_search(&a).is_ok()
-                        || nodes.binary_search(&b).is_ok()
-                        || !single.check_motion(
-                            layer.node_config(a as usize),
-                            layer.node_config(b as usize),
-                        )
-                })
-                .collect();
-            stats.edge_checks += edge_items.len();
-            blocks.push(Blocks { key, nodes, edges });
+            let at_blocked = |e: u32| {
+                let (a, b, _) = layer.edges[e as usize];
+                nodes.binary_search(&a).is_ok() || nodes.binary_search(&b).is_ok()
+            };
+            let (edges, deferred): (Vec<u32>, Vec<u32>) = if mode == Mode::Lazy {
+                edge_items
+                    .iter()
+                    .map(|&i| i - n)
+                    .partition(|&e| at_blocked(e))
+            } else {
+                stats.edge_checks += edge_items.len();
+                let edges = edge_items
+                    .par_iter()
+                    .map(|&i| i - n)
+                    .filter(|&e| at_blocked(e) || !motion_free(&single, layer, e))
+                    .collect();
+                (edges, Vec::new())
+            };
+            blocks.push(Blocks {
+                key,
+                nodes,
+                edges,
+                deferred,
+            });
         }
         let mut node_blocks = vec![0u16; layer.node_count()];
         let mut edge_blocks = vec![0u16; layer.edge_count()];
+        let mut edge_deferred = vec![0u16; layer.edge_count()];
         for b in &blocks {
+            for &e in &b.deferred {
+                edge_deferred[e as usize] = edge_deferred[e as usize].saturating_add(1);
+            }
             for &n in &b.nodes {
                 node_blocks[n as usize] = node_blocks[n as usize].saturating_add(1);
             }
@@ -202,6 +292,7 @@ impl SceneLayer {
         Ok(Self {
             node_blocks,
             edge_blocks,
+            edge_deferred,
             obstacles: blocks,
             stats,
         })
@@ -347,6 +438,15 @@ mod tests {
             let oracle = SceneLayer::exhaustive(&layer, &world, &obstacles, &term).unwrap();
             assert!(repaired.same_verdicts(&oracle), "obstacles {obstacles:?}");
             assert_eq!(repaired.obstacles, oracle.obstacles);
+            let lazy = SceneLayer::lazy(Some(&parent), &layer, &world, &obstacles, &term).unwrap();
+            let completed = lazy.complete(&layer, &world, &obstacles, &term).unwrap();
+            assert!(!completed.is_lazy());
+            assert_eq!(completed.obstacles, oracle.obstacles);
+            // What a lazy layer blocks, the complete one blocks too.
+            for e in 0..layer.edge_count() {
+                assert!(!lazy.edge_blocked(e) || oracle.edge_blocked(e));
+                assert!(lazy.edge_blocked(e) || lazy.edge_deferred(e) || !oracle.edge_blocked(e));
+            }
             blocking += usize::from(repaired.stats().blocked_edges > 0);
             saved += oracle.stats().edge_checks - repaired.stats().edge_checks;
             parent = repaired;

@@ -404,6 +404,7 @@ pub fn read(
             edges: edges_vec,
             graph,
             tables: Some(tables),
+            lazy: Default::default(),
             stats,
         },
         hash,

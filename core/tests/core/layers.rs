@@ -73,7 +73,8 @@ fn answers_before_the_tables_equal_the_answers_from_them() {
 }
 
 /// A derived scene (the box moved, a ball added) prepared from the parent's scene layer
-/// has exactly the graph of a whole build of that scene.
+/// (lazily, then completed for its tables) has exactly the graph of a whole build of that
+/// scene.
 #[test]
 fn a_repaired_scene_has_the_graph_of_a_whole_build() {
     let params = *paper(2, 600).params();
@@ -114,7 +115,10 @@ fn a_repaired_scene_has_the_graph_of_a_whole_build() {
     )
     .unwrap();
     let parent_layer = parent.layers().unwrap().1.clone();
-    let repaired = Prepared::from_layer(child.clone(), layer, Some(&parent_layer), &term).unwrap();
+    let repaired = Prepared::from_layer(child.clone(), layer, Some(&parent_layer), &term)
+        .unwrap()
+        .with_tables(&term)
+        .unwrap();
     let whole = Prepared::build(child, &term).unwrap();
     let (r, w) = (repaired.roadmap(), whole.roadmap());
     assert_eq!(r.node_configs(), w.node_configs());
