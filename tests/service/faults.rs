@@ -445,6 +445,8 @@ async fn a_read_only_data_dir_serves_stored_roadmaps_and_keeps_new_ones_in_memor
         let server = Server::start(&data, &log, &[]);
         let (status, _) = server.call("POST", "/v1/plan", Some(&plan(&stored))).await;
         assert_eq!(status, 200);
+        // Stored once its background tables are ready (a stop before them stores nothing).
+        wait_ready(&server, &stored_id(&server, &stored).await).await;
         assert!(server.stop().success());
     }
     fs.remount_read_only();
