@@ -44,6 +44,15 @@ def post(url, body):
         return e.code, json.loads(e.read())
 
 
+def plan(url, scene):
+    """POSTs the paper query on `scene` (inline): (status, answer, client wall ms)."""
+    t = time.perf_counter()
+    status, answer = post(url + "/v1/plan", {"scene": scene, "start": {"joints": START},
+                                             "goal": {"joints": GOAL},
+                                             "options": {"wait_ms": 60000}})
+    return status, answer, (time.perf_counter() - t) * 1e3
+
+
 def get(url):
     with urllib.request.urlopen(url, timeout=60) as r:
         return json.loads(r.read())
@@ -76,21 +85,13 @@ def main():
     o = ap.parse_args()
     rng = random.Random(o.seed)
     base = {"robot": "pi-5dof", "obstacles": [BOX], "roadmap": {"samples": 2000, "seed": 1}}
-    t = time.perf_counter()
-    status, first = post(o.url + "/v1/plan", {"scene": base, "start": {"joints": START},
-                                               "goal": {"joints": GOAL},
-                                               "options": {"wait_ms": 60000}})
-    first_ms = (time.perf_counter() - t) * 1e3
+    status, first, first_ms = plan(o.url, base)
     walls, found, pending, ids, refused = [], 0, 0, [], {}
     c = 0
     while len(walls) < o.changes:
         scene = dict(base, obstacles=changed(rng, c))
         c += 1
-        t = time.perf_counter()
-        status, answer = post(o.url + "/v1/plan", {"scene": scene, "start": {"joints": START},
-                                                    "goal": {"joints": GOAL},
-                                                    "options": {"wait_ms": 60000}})
-        wall = (time.perf_counter() - t) * 1e3
+        status, answer, wall = plan(o.url, scene)
         if status != 200:
             # The change put an obstacle on the start or the goal: drawn again.
             refused[answer.get("code")] = refused.get(answer.get("code"), 0) + 1
@@ -120,12 +121,9 @@ def main():
         scene = dict(base, obstacles=changed(rng, c))
         c += 1
         t = time.perf_counter()
-        status, answer = post(o.url + "/v1/plan", {"scene": scene, "start": {"joints": START},
-                                                    "goal": {"joints": GOAL},
-                                                    "options": {"wait_ms": 60000}})
+        status, answer, free_plan_ms = plan(o.url, scene)
         if status == 200:
             break
-    free_plan_ms = (time.perf_counter() - t) * 1e3
     free_tables_ms = None
     for _ in range(2000):
         stats = get(o.url + "/v1/scenes/" + answer["scene_id"]).get("stats") or {}

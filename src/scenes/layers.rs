@@ -139,21 +139,4 @@ impl Layers {
             held.parents.push_back(scene_layer);
         }
     }
-
-    /// Layers cached and their heap bytes.
-    pub fn usage(&self) -> (usize, u64) {
-        let guard = self.slots.lock().unwrap_or_else(|e| e.into_inner());
-        let mut bytes = 0;
-        let mut count = 0;
-        for h in guard.0.values() {
-            // A slot being built is locked: count it when it is done.
-            if let Ok(s) = h.slot.try_lock()
-                && let Some(l) = &s.layer
-            {
-                bytes += l.bytes() as u64;
-                count += 1;
-            }
-        }
-        (count, bytes)
-    }
 }

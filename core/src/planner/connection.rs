@@ -28,6 +28,36 @@ pub(super) struct RoadmapPath {
     pub nodes: (usize, usize, f64),
 }
 
+impl RoadmapPath {
+    /// Start candidate `a`, its connection waypoint, the roadmap `nodes` (from `a`'s node
+    /// to `b`'s), `b`'s connection waypoint and `b`: the path, with `known` the length of
+    /// its roadmap part.
+    fn through(
+        prep: &Prepared,
+        (a, via_a): (&Candidate, Option<Joints>),
+        nodes: &[u32],
+        (b, via_b): (&Candidate, Option<Joints>),
+        known: f64,
+    ) -> Self {
+        let mut path = Vec::with_capacity(nodes.len() + 4);
+        path.push(a.config);
+        path.extend(via_a);
+        let first = path.len();
+        path.extend(
+            nodes
+                .iter()
+                .map(|&n| Joints::from_slice(prep.roadmap.node_config(n as usize))),
+        );
+        let last = path.len() - 1;
+        path.extend(via_b);
+        path.push(b.config);
+        Self {
+            waypoints: path,
+            nodes: (first, last, known),
+        }
+    }
+}
+
 /// The best start/goal node pair by table look-up whose connections are certified, and
 /// the waypoints of the path through the roadmap.
 pub(super) fn roadmap_path(
@@ -91,23 +121,14 @@ pub(super) fn roadmap_path(
         {
             continue;
         }
-        let mut path = Vec::with_capacity(nodes.len() + 4);
-        path.push(a.config);
-        path.extend(via_a);
-        let first = path.len();
-        path.extend(
-            nodes
-                .iter()
-                .map(|&n| Joints::from_slice(prep.roadmap.node_config(n as usize))),
-        );
-        let last = path.len() - 1;
-        path.extend(via_b);
-        path.push(b.config);
         let known = f64::from(tables.dist_row(a.node)[b.node as usize]);
-        return Some(RoadmapPath {
-            waypoints: path,
-            nodes: (first, last, known),
-        });
+        return Some(RoadmapPath::through(
+            prep,
+            (a, via_a),
+            &nodes,
+            (b, via_b),
+            known,
+        ));
     }
     None
 }
@@ -248,23 +269,14 @@ fn searched_path(
     };
     let (a, b) = (&s.candidates[i], &g.candidates[j]);
     let (via_a, via_b) = (s_ok[i].flatten(), g_ok[j].flatten());
-    let mut path = Vec::with_capacity(nodes.len() + 4);
-    path.push(a.config);
-    path.extend(via_a);
-    let first = path.len();
-    path.extend(
-        nodes
-            .iter()
-            .map(|&n| Joints::from_slice(prep.roadmap.node_config(n as usize))),
-    );
-    let last = path.len() - 1;
-    path.extend(via_b);
-    path.push(b.config);
     let known = f64::from(dist[end as usize] - a.estimate);
-    Some(RoadmapPath {
-        waypoints: path,
-        nodes: (first, last, known),
-    })
+    Some(RoadmapPath::through(
+        prep,
+        (a, via_a),
+        &nodes,
+        (b, via_b),
+        known,
+    ))
 }
 
 /// Certifies the connection between a candidate configuration and its node: directly, or

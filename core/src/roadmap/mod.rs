@@ -212,11 +212,7 @@ impl Roadmap {
                 EdgeKind::Delaunay => {}
             }
         }
-        let sheets = node_sheet.iter().copied().max().unwrap_or(0);
-        let sampled_nodes = node_sheet
-            .iter()
-            .filter(|&&s| s == sheets && layer.stats.sampled_nodes > 0)
-            .count();
+        let sampled_nodes = node_sheet.iter().filter(|&&s| s == layer.sheets).count();
         let graph = Graph::from_edges(node_point.len(), &edges)?;
         let (component, count) = graph.components();
         let mut sizes = vec![0usize; count];

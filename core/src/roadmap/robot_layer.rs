@@ -45,6 +45,8 @@ pub struct RobotLayer {
     pub(crate) points: Vec<[Real; 3]>,
     pub(crate) node_point: Vec<u32>,
     pub(crate) node_sheet: Vec<u8>,
+    /// IK sheets; the sampled layer's nodes have sheet `sheets`.
+    pub(crate) sheets: u8,
     pub(crate) node_configs: Vec<Real>,
     /// Edges the robot alone allows, `(a, b, weight)` with `a < b`.
     pub(crate) edges: Vec<(u32, u32, f32)>,
@@ -69,8 +71,9 @@ pub struct LayerStats {
     pub sample_attempts: u64,
     /// Capsules in the workspace index.
     pub capsules: usize,
-    /// Wall time per stage (`tables` and `total` of the layer itself left at the
-    /// layer's whole build time and zero).
+    /// Wall time per stage: `sampling`, `delaunay`, `continuation` and `edges` (the
+    /// capsule index not included), and `total`, the layer's whole build; `scene` and
+    /// `tables` are zero.
     pub timing_ms: StageTimes,
     /// Wall time of the workspace index (balls and hierarchy), milliseconds.
     pub index_ms: f64,
@@ -273,6 +276,7 @@ impl RobotLayer {
             points: samples.points,
             node_point,
             node_sheet,
+            sheets: sheets as u8,
             node_configs,
             edges,
             edge_kind,
