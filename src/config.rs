@@ -231,11 +231,12 @@ pub struct ServeArgs {
     /// `true`/`false`, `yes`/`no`, `on`/`off` (any case).
     #[arg(long, env = "ARMPLAN_NO_STORE", action = ArgAction::SetTrue, value_parser = BoolishValueParser::new())]
     pub no_store: bool,
-    /// Byte budget of the in-memory roadmap cache. The default, 4 GiB, holds about forty
-    /// paper-size roadmaps (2,000 samples: ~96 MB of tables each) and leaves most of a
-    /// 24 GiB machine to builds in flight (a build holds its tables before they are
-    /// cached) and to the page cache. A scene whose tables alone would exceed the budget
-    /// is refused before any work.
+    /// Byte budget of the in-memory roadmap cache: three quarters for prepared scenes, one
+    /// quarter for the robot layers they share (`scenes::layers`). The default, 4 GiB,
+    /// holds about twenty-eight paper-size roadmaps (2,000 samples: ~108 MB of tables
+    /// each) and leaves most of a 24 GiB machine to builds in flight (a build holds its
+    /// tables before they are cached) and to the page cache. A scene whose tables alone
+    /// would exceed the scenes' part is refused before any work.
     #[arg(long, env = "ARMPLAN_CACHE_BYTES", default_value_t = 4 * GIB)]
     pub cache_bytes: u64,
     /// Byte budget of the roadmap store on disk. The default, 20 GiB, holds about two

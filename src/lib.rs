@@ -164,7 +164,8 @@ impl AppState {
                 // that is not ready in memory (one that is was accepted when it entered,
                 // and acceptance depends on nothing the hash does not cover), so a hit
                 // builds no parry world on this runtime thread.
-                let (limits, budget) = (&self.0.config.limits, self.0.config.cache_bytes);
+                let limits = &self.0.config.limits;
+                let budget = scenes::layers::scene_budget(self.0.config.cache_bytes);
                 let input = convert::scene_hashed(s, "scene", limits, budget)?;
                 if let Some(hit) = self.0.scenes.hit(&input.scene.hash().id()) {
                     return Ok(hit);

@@ -6,10 +6,12 @@
 //!   thread) and then finds the layer built. A build that fails or is cancelled leaves the
 //!   slot empty for the next one to try.
 //! - **Not evicted by scenes.** Scenes are evicted by their own byte budget; the robot
-//!   layers are not in it, so a flood of distinct scenes over one robot cannot evict the
-//!   layer they all need. The cache holds at most `capacity` layers and evicts the least
-//!   recently used one past that (a flood of distinct robots evicts robot layers, which
-//!   are rebuilt on their next use).
+//!   layers have a budget of their own (a share of the memory budget, [`LAYER_SHARE`]), so
+//!   a flood of distinct scenes over one robot cannot evict the layer they all need. The
+//!   cache holds at most `capacity` layers and `budget` bytes of them and evicts the least
+//!   recently used past either (never the layer just built, so one layer larger than the
+//!   budget is still kept); a flood of distinct robots or parameters evicts robot layers,
+//!   which are rebuilt on their next use.
 //! - **The parent of a repair.** Each slot remembers the last [`PARENTS`] scene layers
 //!   computed over it: the next scene with that robot repairs from the one that shares
 //!   the most obstacles with it (keeping their blocks,
@@ -23,8 +25,17 @@ use armplan_core::roadmap::{RobotLayer, SceneLayer};
 use armplan_core::scene::{Scene, SceneHash};
 use armplan_core::termination::Termination;
 
-/// Robot layers kept by default.
+/// Robot layers kept at most.
 pub const DEFAULT_CAPACITY: usize = 8;
+
+/// The robot layers' share of the memory budget (`--cache-bytes`): one part in
+/// `LAYER_SHARE`; the scenes have the rest.
+pub const LAYER_SHARE: u64 = 4;
+
+/// The scenes' part of a memory budget of `total` bytes (the rest is the robot layers').
+pub fn scene_budget(total: u64) -> u64 {
+    total - total / LAYER_SHARE
+}
 
 /// Scene layers remembered per robot layer, as parents for repairs.
 pub const PARENTS: usize = 8;
@@ -39,12 +50,15 @@ struct Slot {
 struct Held {
     slot: Arc<Mutex<Slot>>,
     used: u64,
+    /// The layer's bytes once built (0 before).
+    bytes: u64,
 }
 
 /// The robot-layer cache (see the module documentation).
 pub struct Layers {
     slots: Mutex<(HashMap<SceneHash, Held>, u64)>,
     capacity: usize,
+    budget: u64,
 }
 
 /// What a preparation starts from: its robot layer and the parent of its repair.
@@ -58,11 +72,31 @@ pub struct Start {
 }
 
 impl Layers {
-    /// An empty cache of at most `capacity` layers (at least one).
-    pub fn new(capacity: usize) -> Self {
+    /// An empty cache of at most `capacity` layers (at least one) and `budget` bytes.
+    pub fn new(capacity: usize, budget: u64) -> Self {
         Self {
             slots: Mutex::default(),
             capacity: capacity.max(1),
+            budget,
+        }
+    }
+
+    /// Records that `key`'s layer of `bytes` is built, then evicts the least recently used
+    /// other layers while the built ones exceed the budget.
+    fn built(&self, key: SceneHash, bytes: u64) {
+        let mut guard = self.slots.lock().unwrap_or_else(|e| e.into_inner());
+        let slots = &mut guard.0;
+        if let Some(h) = slots.get_mut(&key) {
+            h.bytes = bytes;
+        }
+        while slots.values().map(|h| h.bytes).sum::<u64>() > self.budget {
+            let victim = slots
+                .iter()
+                .filter(|(k, h)| **k != key && h.bytes > 0)
+                .min_by_key(|(_, h)| h.used)
+                .map(|(k, _)| *k);
+            let Some(victim) = victim else { break };
+            slots.remove(&victim);
         }
     }
 
@@ -87,6 +121,7 @@ impl Layers {
             Held {
                 slot: slot.clone(),
                 used: now,
+                bytes: 0,
             },
         );
         slot
@@ -121,6 +156,8 @@ impl Layers {
         let checker = scene.checker()?.robot_only();
         let layer = Arc::new(RobotLayer::build(&checker, scene.params(), term)?);
         held.layer = Some(layer.clone());
+        drop(held);
+        self.built(scene.layer_key(), layer.bytes() as u64);
         Ok(Start {
             layer,
             parent: None,
@@ -138,5 +175,54 @@ impl Layers {
             }
             held.parents.push_back(scene_layer);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Limits;
+    use crate::convert;
+    use armplan_api as wire;
+
+    fn scene(seed: u64) -> Scene {
+        let wire: wire::Scene = serde_json::from_value(serde_json::json!({
+            "robot": "pi-5dof",
+            "obstacles": [{"type": "box", "center": [6.5, 15.5, 9.0], "size": [10, 13, 10]}],
+            "roadmap": {"samples": 200, "seed": seed}
+        }))
+        .unwrap();
+        convert::scene(&wire, "", &Limits::default(), u64::MAX)
+            .unwrap()
+            .scene
+    }
+
+    #[test]
+    fn layers_over_the_byte_budget_are_evicted_least_recently_used_first() {
+        let term = Termination::never();
+        let (a, b) = (scene(1), scene(2));
+        let probe = Layers::new(8, u64::MAX);
+        let bytes = probe.get(&a, &term).unwrap().layer.bytes() as u64;
+        assert!(bytes > 0);
+
+        // Room for one layer: building b evicts a, and a is then built again.
+        let one = Layers::new(8, bytes + bytes / 2);
+        assert!(one.get(&a, &term).unwrap().built);
+        assert!(!one.get(&a, &term).unwrap().built);
+        assert!(one.get(&b, &term).unwrap().built);
+        assert!(!one.get(&b, &term).unwrap().built);
+        assert!(one.get(&a, &term).unwrap().built);
+
+        // A budget smaller than one layer still keeps the layer just built.
+        let none = Layers::new(8, 1);
+        assert!(none.get(&a, &term).unwrap().built);
+        assert!(!none.get(&a, &term).unwrap().built);
+
+        // Room for both: neither is evicted.
+        let two = Layers::new(8, 4 * bytes);
+        assert!(two.get(&a, &term).unwrap().built);
+        assert!(two.get(&b, &term).unwrap().built);
+        assert!(!two.get(&a, &term).unwrap().built);
+        assert!(!two.get(&b, &term).unwrap().built);
     }
 }

@@ -150,8 +150,11 @@ impl Scenes {
         metrics: Arc<Metrics>,
         limits: BuildLimits,
     ) -> Arc<Self> {
+        // The robot layers take their share of the memory budget; the scenes the rest.
+        let scene_budget = layers::scene_budget(budget);
+        let layer_budget = budget - scene_budget;
         Arc::new(Self {
-            registry: RwLock::new(Registry::new(budget)),
+            registry: RwLock::new(Registry::new(scene_budget)),
             store,
             metrics,
             pool: BuildPool::new(&limits),
@@ -164,7 +167,7 @@ impl Scenes {
                 .store_write_delay_ms
                 .filter(|_| cfg!(debug_assertions))
                 .map(Duration::from_millis),
-            layers: Arc::new(layers::Layers::new(layers::DEFAULT_CAPACITY)),
+            layers: Arc::new(layers::Layers::new(layers::DEFAULT_CAPACITY, layer_budget)),
             stopping: Arc::default(),
         })
     }
@@ -470,7 +473,7 @@ impl Scenes {
         self.metrics
             .cache_size(registry.bytes(), registry.ready_count());
         drop(registry);
-        if let Some((_, scene_layer)) = tabled.layers() {
+        if let Some(scene_layer) = tabled.scene_layer() {
             self.layers.remember(tabled.scene(), scene_layer.clone());
         }
         self.metrics.build("tables", started.elapsed());
@@ -762,7 +765,7 @@ fn prepare_blocking(
     let prepared = layers.get(&scene, &term).and_then(|start| {
         let parent = start.parent.as_deref();
         let p = Prepared::from_layer(scene.clone(), start.layer, parent, &term)?;
-        if let Some((_, scene_layer)) = p.layers() {
+        if let Some(scene_layer) = p.scene_layer() {
             layers.remember(&scene, scene_layer.clone());
         }
         Ok(p)
@@ -805,7 +808,7 @@ mod tests {
         let cancel = Arc::new(AtomicBool::new(false));
         match prepare_blocking(
             None,
-            &layers::Layers::new(1),
+            &layers::Layers::new(1, u64::MAX),
             paper(300).scene,
             cancel,
             Duration::ZERO,
@@ -819,7 +822,7 @@ mod tests {
         let cancel = Arc::new(AtomicBool::new(false));
         let built = prepare_blocking(
             None,
-            &layers::Layers::new(1),
+            &layers::Layers::new(1, u64::MAX),
             paper(100).scene,
             cancel,
             Duration::from_secs(600),
@@ -832,7 +835,7 @@ mod tests {
         let cancel = Arc::new(AtomicBool::new(true));
         let r = prepare_blocking(
             None,
-            &layers::Layers::new(1),
+            &layers::Layers::new(1, u64::MAX),
             paper(300).scene,
             cancel,
             Duration::ZERO,

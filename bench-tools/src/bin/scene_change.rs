@@ -91,7 +91,7 @@ fn run(arm: &str, changes: usize, seed: u64) -> Result<(), Error> {
     )?);
     let layer_ms = ms(t);
     let parent = Prepared::from_layer(first.clone(), layer.clone(), None, &term)?;
-    let parent_layer = parent.layers().ok_or("no layers")?.1.clone();
+    let parent_layer = parent.scene_layer().ok_or("no scene layer")?.clone();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut fresh, mut repair, mut prepare, mut plan, mut tables, mut planned) =
         (vec![], vec![], vec![], vec![], vec![], vec![]);

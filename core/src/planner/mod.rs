@@ -144,9 +144,12 @@ pub struct Prepared {
     solver: Solver,
     /// Per joint, its largest reach over the robot's shapes ([`crate::robot::Robot::reach`]).
     reach: Vec<Real>,
-    /// The layers it was prepared from ([`Prepared::from_layer`]); none when built whole or
-    /// loaded.
-    layers: Option<(Arc<RobotLayer>, Arc<SceneLayer>)>,
+    /// The robot layer it was prepared from, held only until its tables are computed
+    /// ([`Prepared::with_tables`] needs it to complete a lazy scene layer).
+    robot_layer: Option<Arc<RobotLayer>>,
+    /// The scene layer it was prepared from ([`Prepared::from_layer`]); none when built
+    /// whole or loaded.
+    scene_layer: Option<Arc<SceneLayer>>,
 }
 
 impl std::fmt::Debug for Prepared {
@@ -220,7 +223,8 @@ impl Prepared {
             .into());
         }
         let mut prepared = Self::assemble(scene, checker, roadmap)?;
-        prepared.layers = Some((layer, Arc::new(scene_layer)));
+        prepared.robot_layer = Some(layer);
+        prepared.scene_layer = Some(Arc::new(scene_layer));
         Ok(prepared)
     }
 
@@ -234,27 +238,29 @@ impl Prepared {
     /// That of [`Roadmap::compute_tables`].
     pub fn with_tables(&self, term: &Termination) -> Result<Self, PrepareError> {
         let engine = self.scene.params().engine;
-        let (roadmap, layers) = match &self.layers {
-            Some((layer, scene_layer)) if scene_layer.is_lazy() => {
+        let (roadmap, scene_layer) = match (&self.robot_layer, &self.scene_layer) {
+            (Some(layer), Some(scene_layer)) if scene_layer.is_lazy() => {
                 let complete = scene_layer
                     .complete(layer, &self.checker, self.scene.obstacles(), term)
                     .map_err(|_| BuildError::Cancelled)?;
                 let roadmap =
                     Roadmap::from_layers(layer, &complete, engine).map_err(BuildError::Graph)?;
-                (roadmap, Some((layer.clone(), Arc::new(complete))))
+                (roadmap, Some(Arc::new(complete)))
             }
-            _ => (self.roadmap.clone(), self.layers.clone()),
+            _ => (self.roadmap.clone(), self.scene_layer.clone()),
         };
         let roadmap = roadmap.compute_tables(engine, term)?;
         let mut prepared = Self::assemble(self.scene.clone(), self.checker.clone(), roadmap)?;
-        prepared.layers = layers;
+        // The robot layer is not needed any more: the cache of robot layers decides how
+        // long it lives.
+        prepared.scene_layer = scene_layer;
         Ok(prepared)
     }
 
-    /// The robot layer and scene layer it was prepared from, if it was
-    /// ([`Self::from_layer`]).
-    pub fn layers(&self) -> Option<(&Arc<RobotLayer>, &Arc<SceneLayer>)> {
-        self.layers.as_ref().map(|(r, s)| (r, s))
+    /// The scene layer it was prepared from, if it was ([`Self::from_layer`]; completed
+    /// by [`Self::with_tables`]).
+    pub fn scene_layer(&self) -> Option<&Arc<SceneLayer>> {
+        self.scene_layer.as_ref()
     }
 
     fn assemble(
@@ -301,7 +307,8 @@ impl Prepared {
             first_node,
             solver,
             reach,
-            layers: None,
+            robot_layer: None,
+            scene_layer: None,
         })
     }
 
@@ -320,9 +327,12 @@ impl Prepared {
         &self.checker
     }
 
-    /// Heap bytes held (roadmap, tables, indices).
+    /// Heap bytes held (roadmap, tables, indices, layers; the robot layer counted while it
+    /// is held, until the tables are computed, although the cache of robot layers may hold
+    /// it too).
     pub fn bytes(&self) -> usize {
-        self.layers.as_ref().map_or(0, |(_, s)| s.bytes())
+        self.scene_layer.as_ref().map_or(0, |s| s.bytes())
+            + self.robot_layer.as_ref().map_or(0, |r| r.bytes())
             + self.roadmap.bytes()
             + self.first_node.len() * 4
             + self.roadmap.points().len() * 40

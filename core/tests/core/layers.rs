@@ -114,7 +114,7 @@ fn a_repaired_scene_has_the_graph_of_a_whole_build() {
         params,
     )
     .unwrap();
-    let parent_layer = parent.layers().unwrap().1.clone();
+    let parent_layer = parent.scene_layer().unwrap().clone();
     let repaired = Prepared::from_layer(child.clone(), layer, Some(&parent_layer), &term)
         .unwrap()
         .with_tables(&term)
