@@ -636,6 +636,97 @@ paths:
                     }
         '404': {$ref: '#/components/responses/UnknownScene'}
         '500': {$ref: '#/components/responses/Internal'}
+    patch:
+      tags: [scenes]
+      operationId: patchScene
+      summary: Derive a new scene from this one by a JSON Patch, and start preparing it.
+      description: |
+        Applies the patch to the scene's definition (add, move or remove obstacles; any
+        other member may be patched too) and prepares the result exactly as `POST
+        /v1/scenes` of it would, with the same answers: its `scene_id` is the content hash
+        of the patched definition (posting that definition in full names the same id) and
+        `Location` names it. This scene is left as it is. The new scene shares this scene's
+        robot layer and repairs from its scene layer (only what the changed obstacles touch
+        is checked), so with the same robot and roadmap parameters it is ready in
+        milliseconds (`tables` `pending` while its all-pairs tables compute). A patch that
+        does not apply is `422 invalid_patch` (the operation's `path` or `from` in
+        `field`, e.g. `[1].path`) or, for a `test` that failed, `409 patch_conflict`; a
+        patched scene that is invalid gets the errors of `POST /v1/scenes`, its `field` in
+        the patched scene (e.g. `obstacles[2].radius`).
+      requestBody:
+        required: true
+        content:
+          application/json-patch+json:
+            schema: {$ref: '#/components/schemas/ScenePatch'}
+            examples:
+              move-and-add:
+                summary: Move the paper box up 2 cm and add a named ball
+                x-file: api/examples/scene-patch.json
+                value:
+                  [
+                    {
+                      "op": "test",
+                      "path": "/obstacles/0/type",
+                      "value": "box"
+                    },
+                    {
+                      "op": "replace",
+                      "path": "/obstacles/0/center",
+                      "value": [
+                        6.5,
+                        15.5,
+                        11.0
+                      ]
+                    },
+                    {
+                      "op": "add",
+                      "path": "/obstacles/-",
+                      "value": {
+                        "type": "sphere",
+                        "name": "part",
+                        "center": [
+                          -12,
+                          -12,
+                          20
+                        ],
+                        "radius": 2
+                      }
+                    }
+                  ]
+          application/json:
+            schema: {$ref: '#/components/schemas/ScenePatch'}
+      responses:
+        '200':
+          description: The patched scene is prepared (`ready`), in memory or in the store.
+          headers:
+            Location:
+              description: The patched scene, `/v1/scenes/{scene_id}`.
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SceneStatus'}
+        '202':
+          description: The patched scene's preparation started (or was running).
+          headers:
+            Location:
+              description: The patched scene, `/v1/scenes/{scene_id}`.
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SceneStatus'}
+        '400': {$ref: '#/components/responses/MalformedJson'}
+        '404': {$ref: '#/components/responses/UnknownScene'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
+        '409':
+          description: A `test` operation found another value (`patch_conflict`).
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
+        '413': {$ref: '#/components/responses/BodyTooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/ValidationFailed'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+        '500': {$ref: '#/components/responses/Internal'}
     delete:
       tags: [scenes]
       operationId: deleteScene
@@ -2379,6 +2470,46 @@ components:
           convex: '#/components/schemas/ConvexObstacle'
           mesh: '#/components/schemas/MeshObstacle'
           halfspace: '#/components/schemas/HalfSpaceObstacle'
+    ObstacleName:
+      description: |
+        An obstacle's name, unique in its scene, by which a scene patch can address it
+        (`/obstacles/NAME/...`). Part of the scene's definition, so of its id; never of its
+        roadmap (scenes that differ only in names share every obstacle's checks).
+      allOf:
+        - {type: string, pattern: '^[A-Za-z0-9_.-]{1,64}$'}
+        - not: {type: string, pattern: '^([0-9]+|-)$'}
+    ScenePatch:
+      description: |
+        A JSON Patch (RFC 6902) of a scene's definition (the `scene` of `GET
+        /v1/scenes/{scene_id}`), applied in order, all or nothing. Paths are JSON Pointers
+        (RFC 6901); where a pointer meets an array, a token that is not an index or `-`
+        names the element whose `name` is that token (`/obstacles/fixture/center`).
+      type: array
+      maxItems: 1000
+      items: {$ref: '#/components/schemas/PatchOperation'}
+    PatchOperation:
+      description: One JSON Patch operation, tagged by `op`.
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [op, path, value]
+          properties:
+            op: {enum: [add, replace, test]}
+            path: {type: string}
+            value: {}
+        - type: object
+          additionalProperties: false
+          required: [op, path]
+          properties:
+            op: {const: remove}
+            path: {type: string}
+        - type: object
+          additionalProperties: false
+          required: [op, from, path]
+          properties:
+            op: {enum: [move, copy]}
+            from: {type: string}
+            path: {type: string}
     BoxObstacle:
       description: A box with full side lengths `size` about `center`.
       type: object
@@ -2386,6 +2517,7 @@ components:
       required: [type, center, size]
       properties:
         type: {const: box}
+        name: {$ref: '#/components/schemas/ObstacleName'}
         center: {$ref: '#/components/schemas/Point'}
         size:
           description: Full side lengths along the box's local axes (not half-extents), each > 0.
@@ -2400,6 +2532,7 @@ components:
       required: [type, center, radius]
       properties:
         type: {const: sphere}
+        name: {$ref: '#/components/schemas/ObstacleName'}
         center: {$ref: '#/components/schemas/Point'}
         radius: {type: number, exclusiveMinimum: 0}
     CylinderObstacle:
@@ -2409,6 +2542,7 @@ components:
       required: [type, center, radius, height]
       properties:
         type: {const: cylinder}
+        name: {$ref: '#/components/schemas/ObstacleName'}
         center: {$ref: '#/components/schemas/Point'}
         radius: {type: number, exclusiveMinimum: 0}
         height: {type: number, exclusiveMinimum: 0, description: 'Full height along the local z axis.'}
@@ -2422,6 +2556,7 @@ components:
       required: [type, a, b, radius]
       properties:
         type: {const: capsule}
+        name: {$ref: '#/components/schemas/ObstacleName'}
         a: {$ref: '#/components/schemas/Point'}
         b: {$ref: '#/components/schemas/Point'}
         radius: {type: number, exclusiveMinimum: 0}
@@ -2432,6 +2567,7 @@ components:
       required: [type, points]
       properties:
         type: {const: convex}
+        name: {$ref: '#/components/schemas/ObstacleName'}
         points:
           type: array
           items: {$ref: '#/components/schemas/Point'}
@@ -2443,6 +2579,7 @@ components:
       required: [type, vertices, triangles]
       properties:
         type: {const: mesh}
+        name: {$ref: '#/components/schemas/ObstacleName'}
         vertices:
           type: array
           items: {$ref: '#/components/schemas/Point'}
@@ -2465,6 +2602,7 @@ components:
       required: [type, normal, offset]
       properties:
         type: {const: halfspace}
+        name: {$ref: '#/components/schemas/ObstacleName'}
         normal:
           description: Outward normal, non-zero (need not be unit length).
           $ref: '#/components/schemas/Point'
@@ -3239,11 +3377,11 @@ components:
     ProblemCode:
       description: |
         Stable codes and their statuses: 400 `malformed_json`; 404 `unknown_scene`,
-        `not_found`; 405 `method_not_allowed`; 408 `request_timeout`; 413 `body_too_large`; 415
-        `unsupported_media_type`; 422 `invalid_request`, `invalid_scene`, `invalid_robot`,
-        `invalid_obstacle`, `invalid_params`, `invalid_joints`, `invalid_position`,
-        `start_invalid`, `goal_invalid`, `unreachable`, `path_invalid`, `scene_failed`,
-        `limit_exceeded`;
+        `not_found`; 405 `method_not_allowed`; 408 `request_timeout`; 409 `patch_conflict`; 413
+        `body_too_large`; 415 `unsupported_media_type`; 422 `invalid_request`, `invalid_scene`,
+        `invalid_robot`, `invalid_obstacle`, `invalid_params`, `invalid_joints`,
+        `invalid_position`, `start_invalid`, `goal_invalid`, `unreachable`, `path_invalid`,
+        `scene_failed`, `limit_exceeded`, `invalid_patch`;
         500 `internal`; 503 `overloaded`, `build_timeout`.
       type: string
       enum:
@@ -3267,6 +3405,8 @@ components:
         - limit_exceeded
         - overloaded
         - build_timeout
+        - invalid_patch
+        - patch_conflict
         - not_found
         - method_not_allowed
         - internal

@@ -183,5 +183,18 @@ impl From<crate::scenes::ScenesError> for Error {
     }
 }
 
+impl From<crate::patch::PatchError> for Error {
+    fn from(e: crate::patch::PatchError) -> Self {
+        use crate::patch::PatchError as P;
+        let detail = e.to_string();
+        match (&e, e.field()) {
+            (P::Conflict { .. }, Some(f)) => Self::field(ProblemCode::PatchConflict, f, detail),
+            (P::TooLong(_), _) => Self::client(ProblemCode::LimitExceeded, detail),
+            (_, Some(f)) => Self::field(ProblemCode::InvalidPatch, f, detail),
+            (_, None) => Self::client(ProblemCode::InvalidPatch, detail),
+        }
+    }
+}
+
 /// A handler's result.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -38,6 +38,7 @@ pub mod exec;
 pub mod extract;
 pub mod lock;
 pub mod metrics;
+pub mod patch;
 pub mod routes;
 pub mod scenes;
 pub mod server;

@@ -28,6 +28,7 @@
 //! ## Modules
 //! - [`scene`]: the scene (robot, obstacles, roadmap parameters), scene status and
 //!   statistics, and the roadmap export.
+//! - [`patch`]: the JSON Patch of a scene (`PATCH /v1/scenes/{scene_id}`).
 //! - [`plan`]: single and batch planning requests and their answers.
 //! - [`kinematics`]: forward and inverse kinematics requests, and the IK branch names.
 //! - [`robot`]: a scene's robot model (links, joints, collision shapes) for viewers.
@@ -36,6 +37,7 @@
 #![warn(missing_docs)]
 
 pub mod kinematics;
+pub mod patch;
 pub mod plan;
 pub mod problem;
 pub mod robot;
@@ -45,6 +47,7 @@ pub mod status;
 pub use kinematics::{
     Elbow, FkRequest, FkResponse, Frame, IkRequest, IkResponse, IkSolution, LinkPose, Shoulder,
 };
+pub use patch::PatchOp;
 pub use plan::{
     BatchItem, BatchRequest, BatchResponse, CacheOutcome, Endpoint, InvalidQuery, InvalidStatus,
     JointLimits, PlanMethod, PlanOptions, PlanRequest, PlanResponse, PlanStatus, PlanTiming,

@@ -119,6 +119,13 @@ pub enum ProblemCode {
     /// 503: the scene's build did not finish within `wait_ms`; it goes on, retry after
     /// `retry_after_s`.
     BuildTimeout,
+    /// 422: a scene patch cannot be applied: a path that does not exist or is not a JSON
+    /// Pointer, an index out of range, a `from` that is a prefix of its `path`, too many
+    /// operations.
+    InvalidPatch,
+    /// 409: a scene patch's `test` operation found another value: the scene is not the
+    /// one the patch was written against.
+    PatchConflict,
     /// 404: no such route.
     NotFound,
     /// 405: the route does not accept this method.
@@ -129,7 +136,7 @@ pub enum ProblemCode {
 
 impl ProblemCode {
     /// Every code, in declaration order.
-    pub const ALL: [ProblemCode; 23] = [
+    pub const ALL: [ProblemCode; 25] = [
         Self::MalformedJson,
         Self::InvalidRequest,
         Self::UnsupportedMediaType,
@@ -150,6 +157,8 @@ impl ProblemCode {
         Self::LimitExceeded,
         Self::Overloaded,
         Self::BuildTimeout,
+        Self::InvalidPatch,
+        Self::PatchConflict,
         Self::NotFound,
         Self::MethodNotAllowed,
         Self::Internal,
@@ -178,6 +187,8 @@ impl ProblemCode {
             Self::LimitExceeded => "limit_exceeded",
             Self::Overloaded => "overloaded",
             Self::BuildTimeout => "build_timeout",
+            Self::InvalidPatch => "invalid_patch",
+            Self::PatchConflict => "patch_conflict",
             Self::NotFound => "not_found",
             Self::MethodNotAllowed => "method_not_allowed",
             Self::Internal => "internal",
@@ -190,6 +201,7 @@ impl ProblemCode {
             Self::MalformedJson => 400,
             Self::UnknownScene | Self::NotFound => 404,
             Self::MethodNotAllowed => 405,
+            Self::PatchConflict => 409,
             Self::RequestTimeout => 408,
             Self::BodyTooLarge => 413,
             Self::UnsupportedMediaType => 415,
@@ -205,6 +217,7 @@ impl ProblemCode {
             | Self::Unreachable
             | Self::PathInvalid
             | Self::SceneFailed
+            | Self::InvalidPatch
             | Self::LimitExceeded => 422,
             Self::Internal => 500,
             Self::Overloaded | Self::BuildTimeout => 503,
@@ -234,6 +247,8 @@ impl ProblemCode {
             Self::LimitExceeded => "Limit exceeded",
             Self::Overloaded => "Overloaded",
             Self::BuildTimeout => "Build timeout",
+            Self::InvalidPatch => "Invalid patch",
+            Self::PatchConflict => "Patch conflict",
             Self::NotFound => "Not found",
             Self::MethodNotAllowed => "Method not allowed",
             Self::Internal => "Internal error",

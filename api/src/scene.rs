@@ -306,6 +306,10 @@ pub enum Obstacle {
     /// `{"type": "box", "center", "size", "rotation"?}`: a box with full side lengths
     /// `size` about `center`.
     Box {
+        /// A name, unique in the scene (1-64 of `A-Z a-z 0-9 _ . -`, not only digits and
+        /// not `-`), by which `PATCH /v1/scenes/{id}` can address it. Optional.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
         /// Centre.
         center: Point,
         /// Full side lengths along the box's local x, y, z axes (not half-extents), each
@@ -317,6 +321,10 @@ pub enum Obstacle {
     },
     /// `{"type": "sphere", "center", "radius"}`: a ball.
     Sphere {
+        /// A name, unique in the scene (1-64 of `A-Z a-z 0-9 _ . -`, not only digits and
+        /// not `-`), by which `PATCH /v1/scenes/{id}` can address it. Optional.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
         /// Centre.
         center: Point,
         /// Radius, `> 0`.
@@ -325,6 +333,10 @@ pub enum Obstacle {
     /// `{"type": "cylinder", "center", "radius", "height", "rotation"?}`: a solid cylinder
     /// whose axis is its local z axis, `height` long, centred on `center`.
     Cylinder {
+        /// A name, unique in the scene (1-64 of `A-Z a-z 0-9 _ . -`, not only digits and
+        /// not `-`), by which `PATCH /v1/scenes/{id}` can address it. Optional.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
         /// Centre (midpoint of the axis).
         center: Point,
         /// Radius, `> 0`.
@@ -337,6 +349,10 @@ pub enum Obstacle {
     },
     /// `{"type": "capsule", "a", "b", "radius"}`: the segment `a`-`b` swept by a ball.
     Capsule {
+        /// A name, unique in the scene (1-64 of `A-Z a-z 0-9 _ . -`, not only digits and
+        /// not `-`), by which `PATCH /v1/scenes/{id}` can address it. Optional.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
         /// One end of the core segment.
         a: Point,
         /// The other end.
@@ -347,6 +363,10 @@ pub enum Obstacle {
     /// `{"type": "convex", "points"}`: the convex hull of `points` (at least 4, not all
     /// coplanar).
     Convex {
+        /// A name, unique in the scene (1-64 of `A-Z a-z 0-9 _ . -`, not only digits and
+        /// not `-`), by which `PATCH /v1/scenes/{id}` can address it. Optional.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
         /// The points `[[x, y, z], ...]`.
         points: Vec<Point>,
     },
@@ -354,6 +374,10 @@ pub enum Obstacle {
     /// (an arm link entirely inside a closed mesh does not touch it; use `convex` or boxes
     /// for solids).
     Mesh {
+        /// A name, unique in the scene (1-64 of `A-Z a-z 0-9 _ . -`, not only digits and
+        /// not `-`), by which `PATCH /v1/scenes/{id}` can address it. Optional.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
         /// Vertices `[[x, y, z], ...]`.
         vertices: Vec<Point>,
         /// Triangles as zero-based indices into `vertices`, `[[i, j, k], ...]`.
@@ -364,11 +388,30 @@ pub enum Obstacle {
     /// base: `normal = [0, 0, 1]`, `offset = -0.1` fills everything below `z = -0.1`.
     #[serde(rename = "halfspace")]
     HalfSpace {
+        /// A name, unique in the scene (1-64 of `A-Z a-z 0-9 _ . -`, not only digits and
+        /// not `-`), by which `PATCH /v1/scenes/{id}` can address it. Optional.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
         /// Outward normal (non-zero; need not be unit length).
         normal: Point,
         /// Offset along the unit normal (robot units).
         offset: f64,
     },
+}
+
+impl Obstacle {
+    /// Its `name`, if it has one.
+    pub fn name(&self) -> Option<&str> {
+        match self {
+            Self::Box { name, .. }
+            | Self::Sphere { name, .. }
+            | Self::Cylinder { name, .. }
+            | Self::Capsule { name, .. }
+            | Self::Convex { name, .. }
+            | Self::Mesh { name, .. }
+            | Self::HalfSpace { name, .. } => name.as_deref(),
+        }
+    }
 }
 
 /// Roadmap parameters (`PARAMS`). Every field is optional; `None` means the default stated

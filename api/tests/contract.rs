@@ -68,6 +68,7 @@ type Check = fn(&str);
 const EXAMPLES: &[(&str, Check)] = &[
     ("paper-scene.json", check::<Scene>),
     ("scene-ur5.json", check::<Scene>),
+    ("scene-patch.json", check::<Vec<PatchOp>>),
     ("plan-joints-to-position.json", |n| {
         drop(round_trip::<PlanRequest>(n))
     }),
@@ -148,7 +149,8 @@ mod examples {
             vec![Obstacle::Box {
                 center: [6.5, 15.5, 9.0],
                 size: [10.0, 13.0, 10.0],
-                rotation: None
+                rotation: None,
+                name: None,
             }]
         );
         assert_eq!(scene.roadmap.samples, Some(2000));
@@ -182,7 +184,7 @@ mod examples {
             scene
                 .obstacles
                 .iter()
-                .any(|o| matches!(o, Obstacle::HalfSpace { normal, offset } if *normal == [0.0, 0.0, 1.0] && *offset < 0.0))
+                .any(|o| matches!(o, Obstacle::HalfSpace { normal, offset, .. } if *normal == [0.0, 0.0, 1.0] && *offset < 0.0))
         );
     }
 

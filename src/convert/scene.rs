@@ -79,12 +79,23 @@ pub fn scene_hashed(
         ));
     }
     let mut obstacles = Vec::with_capacity(s.obstacles.len());
+    let mut names = Vec::with_capacity(s.obstacles.len());
     for (i, o) in s.obstacles.iter().enumerate() {
-        obstacles.push(obstacle(
-            o,
-            &join(prefix, &format!("obstacles[{i}]")),
-            limits,
-        )?);
+        let at = join(prefix, &format!("obstacles[{i}]"));
+        obstacles.push(obstacle(o, &at, limits)?);
+        if let Some(name) = o.name() {
+            obstacle_name(name, &at)?;
+            if let Some(j) = names.iter().position(|n| n == &Some(name)) {
+                return Err(Error::field(
+                    ProblemCode::InvalidObstacle,
+                    join(&at, "name"),
+                    format!(
+                        "obstacles[{j}] and obstacles[{i}] are both named {name:?}; names are unique in a scene"
+                    ),
+                ));
+            }
+        }
+        names.push(o.name());
     }
     let params = roadmap_params(&s.roadmap);
     let rp = |f: &str| join(prefix, &format!("roadmap.{f}"));
@@ -97,13 +108,17 @@ pub fn scene_hashed(
             ),
         ));
     }
-    let scene = core::scene::Scene::new(robot, obstacles, params).map_err(|e| match e {
-        SceneError::Obstacle { index, source } => {
-            obstacle_error(&join(prefix, &format!("obstacles[{index}]")), &source)
-        }
-        SceneError::Params(p) => Error::field(ProblemCode::InvalidParams, rp(p.field), p.reason),
-        SceneError::Collision(c) => collision_error(prefix, &c),
-    })?;
+    let scene = core::scene::Scene::new(robot, obstacles, params)
+        .map_err(|e| match e {
+            SceneError::Obstacle { index, source } => {
+                obstacle_error(&join(prefix, &format!("obstacles[{index}]")), &source)
+            }
+            SceneError::Params(p) => {
+                Error::field(ProblemCode::InvalidParams, rp(p.field), p.reason)
+            }
+            SceneError::Collision(c) => collision_error(prefix, &c),
+        })?
+        .with_names(names.into_iter().map(|n| n.map(str::to_owned)).collect());
     let estimate = estimated_table_bytes(scene.params());
     if estimate > cache_bytes {
         return Err(Error::limit(
@@ -403,6 +418,34 @@ pub fn robot_info(robot: &core::robot::Robot) -> wire::RobotInfo {
     }
 }
 
+/// Longest obstacle name, in bytes.
+pub const MAX_OBSTACLE_NAME: usize = 64;
+
+/// Checks an obstacle's `name` (at `at`): 1 to [`MAX_OBSTACLE_NAME`] characters of
+/// `A-Z a-z 0-9 _ . -`, not only digits and not `-` (those are array indices in a JSON
+/// Pointer, so a name can stand where a patch path would put an index).
+fn obstacle_name(name: &str, at: &str) -> Result<(), Error> {
+    let valid = !name.is_empty()
+        && name.len() <= MAX_OBSTACLE_NAME
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'.' | b'-'))
+        && !name.bytes().all(|b| b.is_ascii_digit())
+        && name != "-";
+    if valid {
+        Ok(())
+    } else {
+        Err(Error::field(
+            ProblemCode::InvalidObstacle,
+            join(at, "name"),
+            format!(
+                "{name:?} is not an obstacle name: 1 to {MAX_OBSTACLE_NAME} of A-Z a-z 0-9 _ . -, \
+                 not only digits and not \"-\""
+            ),
+        ))
+    }
+}
+
 fn obstacle(o: &wire::Obstacle, at: &str, limits: &Limits) -> Result<core::scene::Obstacle, Error> {
     use core::scene::{IDENTITY_ROTATION, Obstacle as O};
     let count = |field: &str, n: usize| {
@@ -423,12 +466,13 @@ fn obstacle(o: &wire::Obstacle, at: &str, limits: &Limits) -> Result<core::scene
             center,
             size,
             rotation,
+            ..
         } => O::Box {
             center: *center,
             size: *size,
             rotation: rotation.unwrap_or(IDENTITY_ROTATION),
         },
-        wire::Obstacle::Sphere { center, radius } => O::Sphere {
+        wire::Obstacle::Sphere { center, radius, .. } => O::Sphere {
             center: *center,
             radius: *radius,
         },
@@ -437,18 +481,19 @@ fn obstacle(o: &wire::Obstacle, at: &str, limits: &Limits) -> Result<core::scene
             radius,
             height,
             rotation,
+            ..
         } => O::Cylinder {
             center: *center,
             radius: *radius,
             height: *height,
             rotation: rotation.unwrap_or(IDENTITY_ROTATION),
         },
-        wire::Obstacle::Capsule { a, b, radius } => O::Capsule {
+        wire::Obstacle::Capsule { a, b, radius, .. } => O::Capsule {
             a: *a,
             b: *b,
             radius: *radius,
         },
-        wire::Obstacle::Convex { points } => {
+        wire::Obstacle::Convex { points, .. } => {
             count("points", points.len())?;
             O::Convex {
                 points: points.clone(),
@@ -457,6 +502,7 @@ fn obstacle(o: &wire::Obstacle, at: &str, limits: &Limits) -> Result<core::scene
         wire::Obstacle::Mesh {
             vertices,
             triangles,
+            ..
         } => {
             count("vertices", vertices.len())?;
             count("triangles", triangles.len())?;
@@ -465,7 +511,7 @@ fn obstacle(o: &wire::Obstacle, at: &str, limits: &Limits) -> Result<core::scene
                 triangles: triangles.clone(),
             }
         }
-        wire::Obstacle::HalfSpace { normal, offset } => O::HalfSpace {
+        wire::Obstacle::HalfSpace { normal, offset, .. } => O::HalfSpace {
             normal: *normal,
             offset: *offset,
         },

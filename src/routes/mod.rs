@@ -28,6 +28,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("GET", "/v1/scenes"),
     ("POST", "/v1/scenes"),
     ("GET", "/v1/scenes/{scene_id}"),
+    ("PATCH", "/v1/scenes/{scene_id}"),
     ("DELETE", "/v1/scenes/{scene_id}"),
     ("GET", "/v1/scenes/{scene_id}/roadmap"),
     ("GET", "/v1/scenes/{scene_id}/robot"),
@@ -49,7 +50,9 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/scenes", post(scenes::create).get(scenes::list))
         .route(
             "/v1/scenes/{scene_id}",
-            get(scenes::status).delete(scenes::delete),
+            get(scenes::status)
+                .patch(scenes::patch)
+                .delete(scenes::delete),
         )
         .route("/v1/scenes/{scene_id}/roadmap", get(scenes::roadmap))
         .route("/v1/scenes/{scene_id}/robot", get(scenes::robot))

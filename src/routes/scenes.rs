@@ -1,10 +1,10 @@
-//! `/v1/scenes`: list (`GET /v1/scenes`), prepare (`POST`), inspect (`GET`), evict
-//! (`DELETE`) and export
+//! `/v1/scenes`: list (`GET /v1/scenes`), prepare (`POST`), derive (`PATCH`), inspect
+//! (`GET`), evict (`DELETE`) and export
 //! (`GET .../roadmap`) roadmaps, and describe a scene's robot (`GET .../robot`).
 
 use std::time::Duration;
 
-use armplan_api::{ProblemCode, RobotModel, Scene, SceneList, SceneStatus};
+use armplan_api::{PatchOp, ProblemCode, RobotModel, Scene, SceneList, SceneStatus};
 use axum::extract::rejection::{PathRejection, QueryRejection};
 use axum::extract::{Path, Query, State};
 use axum::http::{HeaderValue, StatusCode, header};
@@ -32,8 +32,41 @@ pub(super) async fn create(
     State(state): State<AppState>,
     Json(scene): Json<Scene>,
 ) -> Result<Response> {
+    prepare(&state, &scene).await
+}
+
+/// `PATCH /v1/scenes/{scene_id}`: applies a JSON Patch ([`armplan_api::patch`]) to the
+/// scene's definition and prepares the result as `POST /v1/scenes` would (the same
+/// answers; `Location` names the new scene, whose id is the content hash of the patched
+/// definition). The patched scene repairs from the robot layer and the scene layers of
+/// the scenes it shares obstacles with.
+///
+/// # Errors
+/// `404 unknown_scene`; `422 invalid_patch` (naming the operation's `path` or `from`) or
+/// `409 patch_conflict` (a `test` that failed) when the patch does not apply; the errors
+/// of `POST /v1/scenes` for the patched scene, their fields in that scene (e.g.
+/// `obstacles[2].radius`).
+pub(super) async fn patch(
+    State(state): State<AppState>,
+    path: std::result::Result<Path<String>, PathRejection>,
+    Json(ops): Json<Vec<PatchOp>>,
+) -> Result<Response> {
+    let id = scene_id(path)?;
+    let Some((_, definition)) = state.scenes().lookup(&id).await? else {
+        return Err(Error::unknown_scene(&id));
+    };
+    let mut doc = serde_json::to_value(&*definition).map_err(Error::internal)?;
+    crate::patch::apply(&mut doc, &ops)?;
+    let bytes = serde_json::to_vec(&doc).map_err(Error::internal)?;
+    let scene: Scene = crate::extract::parse(&bytes)?;
+    prepare(&state, &scene).await
+}
+
+/// Accepts `scene` and starts its preparation (or finds it prepared): the answer of
+/// `POST /v1/scenes`.
+async fn prepare(state: &AppState, scene: &Scene) -> Result<Response> {
     let input = convert::scene(
-        &scene,
+        scene,
         "",
         &state.config().limits,
         state.config().cache_bytes,

@@ -90,7 +90,7 @@ pub fn estimate(scene: &wire::Scene) -> Estimate {
         .iter()
         .map(|o| match o {
             wire::Obstacle::Mesh { triangles, .. } => triangles.len().max(1) as f64,
-            wire::Obstacle::Convex { points } => points.len().max(1) as f64,
+            wire::Obstacle::Convex { points, .. } => points.len().max(1) as f64,
             _ => 1.0,
         })
         .sum();
@@ -132,6 +132,7 @@ mod tests {
             center: [6.5, 15.5, 9.0],
             size: [10.0, 13.0, 10.0],
             rotation: None,
+            name: None,
         }
     }
 
@@ -139,6 +140,7 @@ mod tests {
         wire::Obstacle::Mesh {
             vertices: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
             triangles: vec![[0, 1, 2]; triangles],
+            name: None,
         }
     }
 

@@ -369,16 +369,20 @@ pub fn definition_bytes(scene: &wire::Scene) -> u64 {
         .map(|o| {
             size_of::<wire::Obstacle>()
                 + match o {
-                    wire::Obstacle::Convex { points } => points.len() * size_of::<wire::Point>(),
+                    wire::Obstacle::Convex { points, .. } => {
+                        points.len() * size_of::<wire::Point>()
+                    }
                     wire::Obstacle::Mesh {
                         vertices,
                         triangles,
+                        ..
                     } => {
                         vertices.len() * size_of::<wire::Point>()
                             + triangles.len() * size_of::<[u32; 3]>()
                     }
                     _ => 0,
                 }
+                + o.name().map_or(0, str::len)
         })
         .sum();
     (size_of::<wire::Scene>() + robot + obstacles) as u64
@@ -482,6 +486,7 @@ mod tests {
                 obstacles: vec![wire::Obstacle::Mesh {
                     vertices: Vec::new(),
                     triangles: vec![[0, 1, 2]; triangles],
+                    name: None,
                 }],
                 ..wire::Scene::clone(&scene())
             })
@@ -510,6 +515,7 @@ mod tests {
         s.obstacles.push(wire::Obstacle::Mesh {
             vertices: vec![[0.0; 3]; 1000],
             triangles: vec![[0, 1, 2]; 1000],
+            name: None,
         });
         assert!(definition_bytes(&s) >= empty + 1000 * (24 + 12));
     }

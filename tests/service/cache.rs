@@ -87,9 +87,11 @@ async fn a_failed_build_is_reported_and_retried_later() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_least_recently_used_scene_is_evicted_under_a_small_budget() {
     let dir = tempfile::tempdir().unwrap();
-    // Room for one 300-sample roadmap (~2.2 MB of tables), not two.
+    // Room for one 300-sample roadmap (~2.2 MB of tables), not two, in the scenes' three
+    // quarters of the budget (the robot layers have the rest).
+    let scenes_budget = armplan::scenes::layers::scene_budget(4_700_000);
     let (app, state) = service(Config {
-        cache_bytes: 3_500_000,
+        cache_bytes: 4_700_000,
         ..config(Some(dir.path()))
     });
     let a = paper(SMALL);
@@ -110,7 +112,7 @@ async fn the_least_recently_used_scene_is_evicted_under_a_small_budget() {
     // b's tables (computed in the background) are what no longer fit beside a.
     assert!(state.scenes().flush(Duration::from_secs(30)).await);
     assert_eq!(state.scenes().ready_count(), 1, "a was evicted");
-    assert!(state.scenes().bytes() <= 3_500_000);
+    assert!(state.scenes().bytes() <= scenes_budget);
     let text = call(&app, "GET", "/metrics", None).await.body;
     assert!(
         text.as_str()

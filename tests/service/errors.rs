@@ -410,7 +410,7 @@ async fn method_not_allowed_on_the_root_lists_its_methods() {
     let r = call(&app, "DELETE", "/assets/x.js", None).await;
     assert_eq!(r.headers["allow"], "GET, HEAD");
     let r = call(&app, "PUT", "/v1/scenes/abc", None).await;
-    assert_eq!(r.headers["allow"], "GET, HEAD, DELETE");
+    assert_eq!(r.headers["allow"], "GET, HEAD, PATCH, DELETE");
 }
 
 #[tokio::test]

@@ -15,6 +15,7 @@ mod fuzz;
 mod hash;
 mod lifecycle;
 mod limits;
+mod patch;
 mod regression;
 mod robot_model;
 mod routes;

@@ -14,7 +14,9 @@
 //! convention (u8: 0 modified, 1 standard), dof (u32), per joint `alpha a d theta_offset
 //! min max` (f64), per segment radius (f64), self-collision pair count (u32) and each pair's
 //! capsule indices (u32, u32), obstacle count (u32), each obstacle's encoding
-//! (a tag byte then its numbers, lists prefixed by their length) in sorted byte order,
+//! (a tag byte then its numbers, lists prefixed by their length; in a scene with named
+//! obstacles followed by `0xfe`, the name's length (u32) and bytes, empty for an unnamed
+//! one) in sorted byte order,
 //! then `samples seed` (u64), `margin` (f64), `sheets phi_grid` (u64), `max_edge_step`
 //! (f64), engine (u8).
 
@@ -229,9 +231,15 @@ fn encode_urdf_robot(e: &mut Enc, robot: &Robot) {
     }
 }
 
-/// The canonical hash of a validated scene (see the module documentation).
-pub(crate) fn scene_hash(robot: &Robot, obstacles: &[Obstacle], p: &RoadmapParams) -> SceneHash {
-    encoded_hash(b"armplan-scene\0", robot, Some(obstacles), p)
+/// The canonical hash of a validated scene with its obstacles' `names` (one per obstacle,
+/// or empty for none; see the module documentation).
+pub(crate) fn scene_hash(
+    robot: &Robot,
+    obstacles: &[Obstacle],
+    names: &[Option<String>],
+    p: &RoadmapParams,
+) -> SceneHash {
+    encoded_hash(b"armplan-scene\0", robot, Some((obstacles, names)), p)
 }
 
 /// The hash of a scene's robot layer: the scene's encoding with the prefix
@@ -244,7 +252,7 @@ pub(crate) fn layer_hash(robot: &Robot, p: &RoadmapParams) -> SceneHash {
 fn encoded_hash(
     prefix: &[u8],
     robot: &Robot,
-    obstacles: Option<&[Obstacle]>,
+    obstacles: Option<(&[Obstacle], &[Option<String>])>,
     p: &RoadmapParams,
 ) -> SceneHash {
     let mut e = Enc(Vec::with_capacity(1024));
@@ -271,8 +279,23 @@ fn encoded_hash(
         }
         None => encode_urdf_robot(&mut e, robot),
     }
-    if let Some(obstacles) = obstacles {
-        let mut obstacles: Vec<Vec<u8>> = obstacles.iter().map(encode_obstacle).collect();
+    if let Some((obstacles, names)) = obstacles {
+        let mut obstacles: Vec<Vec<u8>> = obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                let mut e = Enc(encode_obstacle(o));
+                // Only a scene with names encodes them, so that unnamed scenes keep
+                // their ids.
+                if let Some(name) = names.get(i) {
+                    let name = name.as_deref().unwrap_or("");
+                    e.b(0xfe);
+                    e.u32(name.len() as u32);
+                    e.0.extend_from_slice(name.as_bytes());
+                }
+                e.0
+            })
+            .collect();
         obstacles.sort_unstable();
         e.u32(obstacles.len() as u32);
         for o in &obstacles {
@@ -304,6 +327,37 @@ mod tests {
             center: [x, 0.0, 0.0],
             radius: 1.0,
         }
+    }
+
+    #[test]
+    fn names_are_hashed_with_their_obstacles_and_only_when_given() {
+        let p = RoadmapParams::default();
+        let plain = scene(vec![ball(1.0), ball(2.0)], p);
+        let named = |a: Option<&str>, b: Option<&str>, swap: bool| {
+            let (o, n) = if swap {
+                (vec![ball(2.0), ball(1.0)], vec![b, a])
+            } else {
+                (vec![ball(1.0), ball(2.0)], vec![a, b])
+            };
+            scene(o, p)
+                .with_names(n.into_iter().map(|s| s.map(str::to_owned)).collect())
+                .hash()
+        };
+        assert_eq!(
+            named(None, None, false),
+            plain.hash(),
+            "no names: the old id"
+        );
+        let a = named(Some("a"), None, false);
+        assert_ne!(a, plain.hash());
+        assert_eq!(
+            a,
+            named(Some("a"), None, true),
+            "a name goes with its obstacle"
+        );
+        assert_ne!(a, named(None, Some("a"), false));
+        assert_ne!(a, named(Some("b"), None, false));
+        assert_eq!(plain.layer_key(), scene(vec![], p).layer_key());
     }
 
     #[test]

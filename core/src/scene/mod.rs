@@ -27,6 +27,9 @@ use crate::robot::Robot;
 pub struct Scene {
     robot: Robot,
     obstacles: Vec<Obstacle>,
+    /// The obstacles' names (labels of the wire's scene diffs), one per obstacle, or
+    /// empty when none has one. Hashed, never used by the build.
+    names: Vec<Option<String>>,
     params: RoadmapParams,
     hash: SceneHash,
     checker: Arc<OnceLock<Result<Arc<CollisionChecker>, CollisionError>>>,
@@ -78,10 +81,11 @@ impl Scene {
                     .map_err(|source| SceneError::Obstacle { index, source })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let hash = hash::scene_hash(&robot, &obstacles, &params);
+        let hash = hash::scene_hash(&robot, &obstacles, &[], &params);
         Ok(Self {
             robot,
             obstacles,
+            names: Vec::new(),
             params,
             hash,
             checker: Arc::default(),
@@ -101,6 +105,30 @@ impl Scene {
         let scene = Self::new(robot, obstacles, params)?;
         scene.checker()?;
         Ok(scene)
+    }
+
+    /// This scene with its obstacles named: `names[i]` labels obstacle `i`. Names are
+    /// part of the scene's identity (its hash: the service answers a scene's definition
+    /// by its id, names included) but never of its roadmap: two scenes that differ only
+    /// in names share every obstacle's scene-layer blocks. All `None` is no names (the
+    /// hash of [`Scene::new`]).
+    ///
+    /// # Panics
+    /// If `names` does not have one entry per obstacle (a caller's bug).
+    pub fn with_names(mut self, names: Vec<Option<String>>) -> Self {
+        assert_eq!(names.len(), self.obstacles.len(), "one name per obstacle");
+        self.names = if names.iter().any(Option::is_some) {
+            names
+        } else {
+            Vec::new()
+        };
+        self.hash = hash::scene_hash(&self.robot, &self.obstacles, &self.names, &self.params);
+        self
+    }
+
+    /// The obstacles' names, index for index, or empty when none is named.
+    pub fn names(&self) -> &[Option<String>] {
+        &self.names
     }
 
     /// The robot.
