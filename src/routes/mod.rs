@@ -163,7 +163,10 @@ mod tests {
         assert_eq!(allowed_methods("/"), ["GET", "HEAD"]);
         assert_eq!(allowed_methods("/v1/plan"), ["POST"]);
         assert_eq!(allowed_methods("/v1/plan/"), ["POST"]);
-        assert_eq!(allowed_methods("/v1/scenes/abc"), ["GET", "HEAD", "DELETE"]);
+        assert_eq!(
+            allowed_methods("/v1/scenes/abc"),
+            ["GET", "HEAD", "PATCH", "DELETE"]
+        );
         assert_eq!(allowed_methods("/assets/x.js"), ["GET", "HEAD"]);
         assert!(allowed_methods("/nothing/here/at/all").is_empty());
     }

@@ -13,6 +13,7 @@
 use crate::collision::segment_box_distance;
 use crate::math::{Point3, Real, Vector3};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Capsules per leaf.
 const LEAF: usize = 8;
@@ -41,12 +42,15 @@ impl Capsule {
         }
     }
 
-    /// Whether the capsule's box meets the box `[qmin, qmax]` (a cheap first test).
-    fn box_meets(&self, qmin: &[Real; 3], qmax: &[Real; 3]) -> bool {
+    /// Whether the capsule's box, grown by `slack`, meets the box `[qmin, qmax]` (a
+    /// cheap first test in `f32`: the caller rounds the query box outward and passes the
+    /// slack that covers the sums' rounding, so it never misses a capsule that the exact
+    /// test would find).
+    fn box_meets(&self, qmin: &[f32; 3], qmax: &[f32; 3], slack: f32) -> bool {
+        let r = self.radius * (1.0 + 1e-6) + slack;
         (0..3).all(|k| {
-            let r = Real::from(self.radius);
             let (lo, hi) = (self.a[k].min(self.b[k]), self.a[k].max(self.b[k]));
-            Real::from(lo) - r <= qmax[k] && Real::from(hi) + r >= qmin[k]
+            lo - r <= qmax[k] && hi + r >= qmin[k]
         })
     }
 
@@ -117,7 +121,8 @@ impl SweptIndex {
     /// item), sorted, each once.
     ///
     /// # Complexity
-    /// `O(log n + k)` for `k` capsules whose boxes meet the query box.
+    /// `O(log n + k)` for `k` capsules whose boxes meet the query box; each item's
+    /// capsules after its first hit cost one bit test.
     pub fn query(&self, bounds: Option<([Real; 3], [Real; 3])>) -> Vec<u32> {
         let Some((qmin, qmax)) = bounds else {
             return (0..self.items as u32).collect();
@@ -126,6 +131,22 @@ impl SweptIndex {
         let half = Vector3::from(std::array::from_fn(|k| 0.5 * (qmax[k] - qmin[k])));
         let misses = |node: &Node| {
             (0..3).any(|k| Real::from(node.max[k]) < qmin[k] || Real::from(node.min[k]) > qmax[k])
+        };
+        // The query box in f32, rounded outward, and the slack of the f32 pre-test's sums
+        // (relative 2^-23 of the largest magnitude involved, doubled).
+        let fmin: [f32; 3] = std::array::from_fn(|k| f32_down(qmin[k]));
+        let fmax: [f32; 3] = std::array::from_fn(|k| f32_up(qmax[k]));
+        let scale = (0..3)
+            .map(|k| qmin[k].abs().max(qmax[k].abs()))
+            .fold(0.0, Real::max) as f32;
+        let slack = 4.0 * f32::EPSILON * (1.0 + scale);
+        // Items found already (by any subtree's search): their other capsules are
+        // skipped, so each item is tested to its first hit only.
+        let found_bits: Vec<AtomicU64> = (0..self.items.div_ceil(64))
+            .map(|_| AtomicU64::new(0))
+            .collect();
+        let is_found = |item: u32| {
+            found_bits[item as usize / 64].load(Ordering::Relaxed) & (1 << (item % 64)) != 0
         };
         // The subtrees below the top levels, searched in parallel.
         let mut frontier = Vec::with_capacity(2 * FRONTIER);
@@ -159,7 +180,7 @@ impl SweptIndex {
                     }
                     let range = node.start as usize..(node.start + node.count) as usize;
                     for c in &self.capsules[range] {
-                        if out.last() == Some(&c.item) || !c.box_meets(&qmin, &qmax) {
+                        if is_found(c.item) || !c.box_meets(&fmin, &fmax, slack) {
                             continue;
                         }
                         let (a, b) = c.ends();
@@ -169,7 +190,14 @@ impl SweptIndex {
                             &half,
                         );
                         if d < Real::from(c.radius) {
-                            out.push(c.item);
+                            let bit = 1 << (c.item % 64);
+                            // Two searches may find one item at once; only the first
+                            // to set its bit reports it.
+                            let before =
+                                found_bits[c.item as usize / 64].fetch_or(bit, Ordering::Relaxed);
+                            if before & bit == 0 {
+                                out.push(c.item);
+                            }
                         }
                     }
                 }
@@ -177,9 +205,20 @@ impl SweptIndex {
             })
             .collect();
         found.par_sort_unstable();
-        found.dedup();
         found
     }
+}
+
+/// The largest `f32` at most `v`.
+fn f32_down(v: Real) -> f32 {
+    let f = v as f32;
+    if Real::from(f) > v { f.next_down() } else { f }
+}
+
+/// The smallest `f32` at least `v`.
+fn f32_up(v: Real) -> f32 {
+    let f = v as f32;
+    if Real::from(f) < v { f.next_up() } else { f }
 }
 
 /// Subtrees searched in parallel by a query.
