@@ -13,6 +13,11 @@ burst, and, for one more change once the cores are free, its first plan and the 
 its request until its tables were ready.
 
     python3 bench/scene_change.py --url http://127.0.0.1:8080 --changes 50
+    python3 bench/scene_change.py --url http://127.0.0.1:8080 --changes 50 --patch
+
+With `--patch` each change is sent as a diff instead: `PATCH /v1/scenes/{base}` (the box,
+named `box`, moved by a `replace` of its centre, or a second box appended by an `add`),
+then `POST /v1/plan` by the new id; the wall clock is both requests.
 
 Run the server with `target/release/armplan serve` (defaults); `bench/scene_change.sh`
 starts one and runs this.
@@ -44,6 +49,38 @@ def post(url, body):
         return e.code, json.loads(e.read())
 
 
+def patch(url, scene_id, ops):
+    req = urllib.request.Request(
+        url + "/v1/scenes/" + scene_id,
+        data=json.dumps(ops).encode(),
+        headers={"Content-Type": "application/json-patch+json"},
+        method="PATCH",
+    )
+    try:
+        with urllib.request.urlopen(req, timeout=60) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read())
+
+
+def plan_patched(url, base_id, obstacles):
+    """PATCHes the base scene into `obstacles` (the box moved, or a second box added),
+    then POSTs the paper query by the new id: (status, answer, client wall ms of both)."""
+    if len(obstacles) == 1:
+        ops = [{"op": "replace", "path": "/obstacles/box/center", "value": obstacles[0]["center"]}]
+    else:
+        ops = [{"op": "add", "path": "/obstacles/-", "value": obstacles[1]}]
+    t = time.perf_counter()
+    status, answer = patch(url, base_id, ops)
+    if status not in (200, 202):
+        return status, answer, 0.0
+    status, answer = post(url + "/v1/plan", {"scene_id": answer["scene_id"],
+                                             "start": {"joints": START},
+                                             "goal": {"joints": GOAL},
+                                             "options": {"wait_ms": 60000}})
+    return status, answer, (time.perf_counter() - t) * 1e3
+
+
 def plan(url, scene):
     """POSTs the paper query on `scene` (inline): (status, answer, client wall ms)."""
     t = time.perf_counter()
@@ -58,16 +95,16 @@ def get(url):
         return json.loads(r.read())
 
 
-def changed(rng, c):
+def changed(rng, c, box):
     if c % 2 == 0:
         d = [rng.uniform(-1, 1) for _ in range(3)]
         n = math.sqrt(sum(v * v for v in d)) or 1.0
         step = rng.uniform(1.0, 5.0)
-        return [dict(BOX, center=[BOX["center"][k] + d[k] / n * step for k in range(3)])]
+        return [dict(box, center=[box["center"][k] + d[k] / n * step for k in range(3)])]
     r, a, side = rng.uniform(12, 28), rng.uniform(-math.pi, math.pi), rng.uniform(3, 8)
     second = {"type": "box", "center": [r * math.cos(a), r * math.sin(a), rng.uniform(3, 25)],
               "size": [side] * 3}
-    return [BOX, second]
+    return [box, second]
 
 
 def pct(v, q):
@@ -80,18 +117,28 @@ def main():
     ap.add_argument("--url", required=True)
     ap.add_argument("--changes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--patch", action="store_true",
+                    help="send each change as a PATCH of the base scene, then plan by id")
     ap.add_argument("--pause-ms", type=float, default=0.0,
                     help="wait between changes (0: the next change while tables compute)")
     o = ap.parse_args()
     rng = random.Random(o.seed)
-    base = {"robot": "pi-5dof", "obstacles": [BOX], "roadmap": {"samples": 2000, "seed": 1}}
+    box = dict(BOX, name="box") if o.patch else BOX
+    base = {"robot": "pi-5dof", "obstacles": [box], "roadmap": {"samples": 2000, "seed": 1}}
     status, first, first_ms = plan(o.url, base)
+    base_id = first["scene_id"]
+
+    def send(obstacles):
+        if o.patch:
+            return plan_patched(o.url, base_id, obstacles)
+        return plan(o.url, dict(base, obstacles=obstacles))
+
     walls, found, pending, ids, refused = [], 0, 0, [], {}
     c = 0
     while len(walls) < o.changes:
-        scene = dict(base, obstacles=changed(rng, c))
+        obstacles = changed(rng, c, box)
         c += 1
-        status, answer, wall = plan(o.url, scene)
+        status, answer, wall = send(obstacles)
         if status != 200:
             # The change put an obstacle on the start or the goal: drawn again.
             refused[answer.get("code")] = refused.get(answer.get("code"), 0) + 1
@@ -118,10 +165,10 @@ def main():
         time.sleep(0.05)
     time.sleep(2.0)
     while True:
-        scene = dict(base, obstacles=changed(rng, c))
+        obstacles = changed(rng, c, box)
         c += 1
         t = time.perf_counter()
-        status, answer, free_plan_ms = plan(o.url, scene)
+        status, answer, free_plan_ms = send(obstacles)
         if status == 200:
             break
     free_tables_ms = None
@@ -134,6 +181,7 @@ def main():
     print(json.dumps({
         "first_scene_ms": round(first_ms, 1),
         "first_scene_cache": first.get("cache"),
+        "patch": o.patch,
         "changes": o.changes,
         "wall_ms": {"median": round(pct(walls, 0.5), 2), "p99": round(pct(walls, 0.99), 2),
                     "max": round(max(walls), 2)},

@@ -87,6 +87,10 @@ fn apply_one(doc: &mut Value, op: &PatchOp) -> Result<(), Fault> {
         }
         PatchOp::Move { from, path } => {
             let (f, p) = (tokens(from, "from")?, tokens(path, "path")?);
+            if f == p {
+                // Moving a value onto itself changes nothing (it must exist).
+                return target(doc, from, "from").map(drop);
+            }
             if p.len() > f.len() && p[..f.len()] == f[..] {
                 return Err(Fault::At(
                     "path",
@@ -434,10 +438,17 @@ mod tests {
             &mut d,
             &ops(json!([
                 {"op": "test", "path": "", "value": scene()},
+                {"op": "move", "from": "", "path": ""},
+                {"op": "move", "from": "/obstacles/table", "path": "/obstacles/table"},
                 {"op": "replace", "path": "", "value": {"robot": "ur5"}}
             ])),
         )
         .unwrap();
         assert_eq!(d, json!({"robot": "ur5"}));
+        let nothing = ops(json!([{"op": "move", "from": "/x", "path": "/x"}]));
+        assert_eq!(
+            apply(&mut d, &nothing).unwrap_err().field().as_deref(),
+            Some("[0].from")
+        );
     }
 }

@@ -36,7 +36,7 @@ pub enum PatchOp {
         value: serde_json::Value,
     },
     /// `{"op": "move", "from", "path"}`: removes the value at `from` and adds it at
-    /// `path` (`from` must not be a proper prefix of `path`).
+    /// `path` (`from` must not be a proper prefix of `path`; onto itself, nothing changes).
     Move {
         /// Where it is.
         from: String,
