@@ -2,18 +2,18 @@
 // (path under web/dist, ETag, bytes)
 &[
     (
+        "assets/index-C06gzseU.js",
+        "\"fcc9248dcb7f92abf2a26a071f949898\"",
+        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-C06gzseU.js")),
+    ),
+    (
         "assets/index-COyN0fGY.css",
         "\"00adb86bb45d1420ff9c22ea31885303\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-COyN0fGY.css")),
     ),
     (
-        "assets/index-DuEjX1ki.js",
-        "\"cf1b7ca44a6180e587e65a422a2481bf\"",
-        include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/assets/index-DuEjX1ki.js")),
-    ),
-    (
         "index.html",
-        "\"7e0c3c19248eddb60a9b212f32242625\"",
+        "\"423b0ae4ccd3ce5c8ce1a8de9b643b49\"",
         include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/web/dist/index.html")),
     ),
 ]
