@@ -35,32 +35,27 @@ GOAL = [1.57, 1.02, -1.82, -1.82, 0.0]
 BOX = {"type": "box", "center": [6.5, 15.5, 9.0], "size": [10, 13, 10]}
 
 
-def post(url, body):
+def send_json(method, url, body, content_type="application/json"):
+    """Sends `body` as JSON: (status, parsed answer), error statuses included."""
     req = urllib.request.Request(
         url,
         data=json.dumps(body).encode(),
-        headers={"Content-Type": "application/json"},
-        method="POST",
+        headers={"Content-Type": content_type},
+        method=method,
     )
     try:
         with urllib.request.urlopen(req, timeout=60) as r:
             return r.status, json.loads(r.read())
     except urllib.error.HTTPError as e:
         return e.code, json.loads(e.read())
+
+
+def post(url, body):
+    return send_json("POST", url, body)
 
 
 def patch(url, scene_id, ops):
-    req = urllib.request.Request(
-        url + "/v1/scenes/" + scene_id,
-        data=json.dumps(ops).encode(),
-        headers={"Content-Type": "application/json-patch+json"},
-        method="PATCH",
-    )
-    try:
-        with urllib.request.urlopen(req, timeout=60) as r:
-            return r.status, json.loads(r.read())
-    except urllib.error.HTTPError as e:
-        return e.code, json.loads(e.read())
+    return send_json("PATCH", url + "/v1/scenes/" + scene_id, ops, "application/json-patch+json")
 
 
 def plan_patched(url, base_id, obstacles):

@@ -130,18 +130,19 @@ fn tokens(pointer: &str, field: &'static str) -> Result<Vec<String>, Fault> {
             let mut out = String::with_capacity(t.len());
             let mut chars = t.chars();
             while let Some(c) = chars.next() {
-                match (c, c == '~') {
-                    (_, false) => out.push(c),
-                    (_, true) => match chars.next() {
-                        Some('0') => out.push('~'),
-                        Some('1') => out.push('/'),
-                        _ => {
-                            return Err(Fault::At(
-                                field,
-                                format!("{pointer:?}: '~' must be followed by '0' or '1'"),
-                            ));
-                        }
-                    },
+                if c != '~' {
+                    out.push(c);
+                    continue;
+                }
+                match chars.next() {
+                    Some('0') => out.push('~'),
+                    Some('1') => out.push('/'),
+                    _ => {
+                        return Err(Fault::At(
+                            field,
+                            format!("{pointer:?}: '~' must be followed by '0' or '1'"),
+                        ));
+                    }
                 }
             }
             Ok(out)
@@ -158,18 +159,19 @@ fn array_index(
     field: &'static str,
 ) -> Result<usize, Fault> {
     let len = array.len();
-    let bound = if end_ok { len } else { len.saturating_sub(1) };
-    let range = |i: usize| {
-        if i < len || (end_ok && i == len) {
-            Ok(i)
-        } else if len == 0 && !end_ok {
-            Err(Fault::At(field, format!("index {i}: the array is empty")))
-        } else {
-            Err(Fault::At(
-                field,
-                format!("index {i} is out of range (0 to {bound})"),
-            ))
-        }
+    // The largest valid index (none: an empty array where an element is needed).
+    let end = if end_ok {
+        Some(len)
+    } else {
+        len.checked_sub(1)
+    };
+    let range = |i: usize| match end {
+        Some(e) if i <= e => Ok(i),
+        Some(e) => Err(Fault::At(
+            field,
+            format!("index {i} is out of range (0 to {e})"),
+        )),
+        None => Err(Fault::At(field, format!("index {i}: the array is empty"))),
     };
     if token == "-" {
         return if end_ok {

@@ -79,13 +79,13 @@ pub fn scene_hashed(
         ));
     }
     let mut obstacles = Vec::with_capacity(s.obstacles.len());
-    let mut names = Vec::with_capacity(s.obstacles.len());
+    let mut named = std::collections::HashMap::new();
     for (i, o) in s.obstacles.iter().enumerate() {
         let at = join(prefix, &format!("obstacles[{i}]"));
         obstacles.push(obstacle(o, &at, limits)?);
         if let Some(name) = o.name() {
             obstacle_name(name, &at)?;
-            if let Some(j) = names.iter().position(|n| n == &Some(name)) {
+            if let Some(j) = named.insert(name, i) {
                 return Err(Error::field(
                     ProblemCode::InvalidObstacle,
                     join(&at, "name"),
@@ -95,7 +95,6 @@ pub fn scene_hashed(
                 ));
             }
         }
-        names.push(o.name());
     }
     let params = roadmap_params(&s.roadmap);
     let rp = |f: &str| join(prefix, &format!("roadmap.{f}"));
@@ -118,7 +117,12 @@ pub fn scene_hashed(
             }
             SceneError::Collision(c) => collision_error(prefix, &c),
         })?
-        .with_names(names.into_iter().map(|n| n.map(str::to_owned)).collect());
+        .with_names(
+            s.obstacles
+                .iter()
+                .map(|o| o.name().map(str::to_owned))
+                .collect(),
+        );
     let estimate = estimated_table_bytes(scene.params());
     if estimate > cache_bytes {
         return Err(Error::limit(

@@ -181,26 +181,16 @@ impl Layers {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Limits;
-    use crate::convert;
-    use armplan_api as wire;
 
-    fn scene(seed: u64) -> Scene {
-        let wire: wire::Scene = serde_json::from_value(serde_json::json!({
-            "robot": "pi-5dof",
-            "obstacles": [{"type": "box", "center": [6.5, 15.5, 9.0], "size": [10, 13, 10]}],
-            "roadmap": {"samples": 200, "seed": seed}
-        }))
-        .unwrap();
-        convert::scene(&wire, "", &Limits::default(), u64::MAX)
-            .unwrap()
-            .scene
+    /// Paper scenes whose sample counts differ have robot layers of their own.
+    fn scene(samples: usize) -> Scene {
+        super::super::tests::paper(samples).scene
     }
 
     #[test]
     fn layers_over_the_byte_budget_are_evicted_least_recently_used_first() {
         let term = Termination::never();
-        let (a, b) = (scene(1), scene(2));
+        let (a, b) = (scene(200), scene(201));
         let probe = Layers::new(8, u64::MAX);
         let bytes = probe.get(&a, &term).unwrap().layer.bytes() as u64;
         assert!(bytes > 0);

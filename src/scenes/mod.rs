@@ -793,7 +793,8 @@ fn prepare_blocking(
 mod tests {
     use super::*;
 
-    fn paper(samples: usize) -> SceneInput {
+    /// The paper scene at `samples` samples, validated (also the layer cache's tests').
+    pub(super) fn paper(samples: usize) -> SceneInput {
         let wire: wire::Scene = serde_json::from_value(serde_json::json!({
             "robot": "pi-5dof",
             "obstacles": [{"type": "box", "center": [6.5, 15.5, 9.0], "size": [10, 13, 10]}],

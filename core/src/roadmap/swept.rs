@@ -133,7 +133,7 @@ impl SweptIndex {
             (0..3).any(|k| Real::from(node.max[k]) < qmin[k] || Real::from(node.min[k]) > qmax[k])
         };
         // The query box in f32, rounded outward, and the slack of the f32 pre-test's sums
-        // (relative 2^-23 of the largest magnitude involved, doubled).
+        // (four f32 epsilons of 1 + the largest query coordinate's magnitude).
         let fmin: [f32; 3] = std::array::from_fn(|k| f32_down(qmin[k]));
         let fmax: [f32; 3] = std::array::from_fn(|k| f32_up(qmax[k]));
         let scale = (0..3)

@@ -117,6 +117,10 @@ impl Scene {
     /// If `names` does not have one entry per obstacle (a caller's bug).
     pub fn with_names(mut self, names: Vec<Option<String>>) -> Self {
         assert_eq!(names.len(), self.obstacles.len(), "one name per obstacle");
+        if names.iter().all(Option::is_none) && self.names.is_empty() {
+            // No names, as before: the hash stands.
+            return self;
+        }
         self.names = if names.iter().any(Option::is_some) {
             names
         } else {
